@@ -1,0 +1,3 @@
+from rctfc.cli import main
+
+raise SystemExit(main())
