@@ -224,7 +224,12 @@ class Plant:
             self.armed = False
             self._cmd_w = ZERO4
             self.cmd_saturated = False
-            return
+        else:
+            self._set_command(c)
+        if self.motor_tau_s <= 0.0:  # ideal rotors are at the commanded speed at once
+            self.rotor_w = ZERO4 if self.crashed else self._cmd_w
+
+    def _set_command(self, c: tuple[float, ...]) -> None:
         if len(c) != 4:
             raise ValueError(f"rotor command needs 4 values, got {len(c)}")
         p = self.params
