@@ -1,0 +1,202 @@
+"""MAVLink 2 endpoints (the link layer).
+
+`open_link(url)` takes a pymavlink connection string. UDP strings get the fast path: a bare pymavlink
+`MAVLink` object on our own socket (NOTES.md: +35-49 % over `mavutil`). Anything else (tcp:, tcpin:,
+serial devices) goes through `mavutil`. Both expose the same small API:
+
+- `send(*msgs)`: pack the messages into one datagram (all encoding by pymavlink);
+- `recv(timeout_s)`: wait up to `timeout_s` for input and return the parsed messages (maybe none);
+- `mav`: the pymavlink `MAVLink` encoder (use `link.mav.heartbeat_encode(...)` etc.);
+- counters `packets_in`, `packets_out`, `bad_data`; `tap(outgoing: bool, packet: bytes)` hook for logs.
+
+URL forms: `udpin:HOST:PORT` (alias `udp:`) binds and answers the last sender; `udpout:HOST:PORT`
+sends to HOST:PORT from an ephemeral port. PORT 0 binds an ephemeral port (see `local_url`).
+"""
+
+from __future__ import annotations
+
+import socket
+from collections.abc import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
+
+Message = mavlink.MAVLink_message
+Tap = Callable[[bool, bytes], None]
+
+
+def _mav(source_system: int, source_component: int) -> mavlink.MAVLink:
+    mav = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
+    mav.robust_parsing = True
+    return mav
+
+
+def _split_host_port(url: str, rest: str) -> tuple[str, int]:
+    host, sep, port = rest.rpartition(":")
+    if not sep or not port.isdigit():
+        from rctfc.errors import InputError
+
+        raise InputError(f"link {url!r}: expected HOST:PORT after the scheme (e.g. udpin:127.0.0.1:14540)")
+    return host or "0.0.0.0", int(port)
+
+
+class UdpLink:
+    """A MAVLink endpoint on a plain UDP socket."""
+
+    def __init__(self, url: str, source_system: int, source_component: int) -> None:
+        scheme, _, rest = url.partition(":")
+        host, port = _split_host_port(url, rest)
+        self.url = url
+        self.mav = _mav(source_system, source_component)
+        self._rx = _mav(source_system, source_component)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        self.listening = scheme in ("udpin", "udp")
+        if self.listening:
+            self.sock.bind((host, port))
+            self.peer: tuple[str, int] | None = None
+        else:
+            self.sock.bind(("127.0.0.1" if host.startswith("127.") else "0.0.0.0", 0))
+            self.peer = (host, port)
+        self._timeout: float | None = -1.0
+        self.packets_in = 0
+        self.packets_out = 0
+        self.bad_data = 0
+        self.tap: Tap | None = None
+
+    @property
+    def local_url(self) -> str:
+        """The URL a peer should use to reach this endpoint (resolves an ephemeral port)."""
+        host, port = self.sock.getsockname()[:2]
+        return f"udpout:{'127.0.0.1' if host == '0.0.0.0' else host}:{port}"
+
+    def send(self, *msgs: Message) -> bool:
+        """Pack `msgs` into one datagram. False if no peer is known yet (udpin before first input)."""
+        if self.peer is None:
+            return False
+        packets = [m.pack(self.mav) for m in msgs]
+        self.send_bytes(b"".join(packets) if len(packets) > 1 else packets[0])
+        if self.tap is not None:
+            for p in packets:
+                self.tap(True, p)
+        return True
+
+    def send_bytes(self, data: bytes) -> None:
+        """Send already packed MAVLink packets (e.g. forwarded ones)."""
+        if self.peer is None:
+            return
+        try:
+            self.sock.sendto(data, self.peer)
+            self.packets_out += 1
+        except OSError:
+            pass  # peer gone (ICMP unreachable on loopback); the protocol's timeouts handle it
+
+    def recv(self, timeout_s: float | None) -> list[Message]:
+        """Wait up to timeout_s (None: forever, 0: poll) for one datagram; return its messages."""
+        if timeout_s != self._timeout:
+            self.sock.settimeout(timeout_s)
+            self._timeout = timeout_s
+        try:
+            data, addr = self.sock.recvfrom(65535)
+        except (TimeoutError, BlockingIOError, InterruptedError):
+            return []
+        except OSError:
+            return []
+        if self.listening:
+            self.peer = addr
+        return self._parse(data)
+
+    def _parse(self, data: bytes) -> list[Message]:
+        try:
+            msgs = self._rx.parse_buffer(data) or []
+        except Exception:  # pymavlink raises on some malformed input even in robust mode
+            self.bad_data += 1
+            self._rx = _mav(self.mav.srcSystem, self.mav.srcComponent)
+            return []
+        good = []
+        for m in msgs:
+            if m.get_type() == "BAD_DATA":
+                self.bad_data += 1
+                continue
+            good.append(m)
+            if self.tap is not None:
+                self.tap(False, bytes(m.get_msgbuf()))
+        self.packets_in += len(good)
+        return good
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class MavutilLink:
+    """Fallback for non-UDP connection strings (serial, TCP), via pymavlink's mavutil."""
+
+    def __init__(self, url: str, source_system: int, source_component: int) -> None:
+        from pymavlink import mavutil
+
+        self.url = url
+        try:
+            self.conn = mavutil.mavlink_connection(
+                url, source_system=source_system, source_component=source_component, dialect="common"
+            )
+        except Exception as e:
+            from rctfc.errors import LinkError
+
+            raise LinkError(f"link {url!r}: cannot open: {e}") from e
+        self.conn.mav.robust_parsing = True
+        self.mav = self.conn.mav
+        self.packets_in = 0
+        self.packets_out = 0
+        self.bad_data = 0
+        self.tap: Tap | None = None
+
+    @property
+    def local_url(self) -> str:
+        return self.url
+
+    def send(self, *msgs: Message) -> bool:
+        for m in msgs:
+            self.mav.send(m)
+            self.packets_out += 1
+            if self.tap is not None:
+                self.tap(True, bytes(m.get_msgbuf()))
+        return True
+
+    def send_bytes(self, data: bytes) -> None:
+        self.conn.write(data)
+
+    def recv(self, timeout_s: float | None) -> list[Message]:
+        m = self.conn.recv_match(blocking=True, timeout=timeout_s if timeout_s is not None else 3600)
+        if m is None:
+            return []
+        if m.get_type() == "BAD_DATA":
+            self.bad_data += 1
+            return []
+        self.packets_in += 1
+        if self.tap is not None:
+            self.tap(False, bytes(m.get_msgbuf()))
+        return [m]
+
+    def fileno(self) -> int:
+        return self.conn.fd
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+Link = UdpLink | MavutilLink
+
+
+def open_link(url: str, source_system: int = 1, source_component: int = 1) -> Link:
+    """Open a MAVLink 2 endpoint for a pymavlink connection string."""
+    scheme = url.partition(":")[0]
+    if scheme in ("udpin", "udp", "udpout"):
+        try:
+            return UdpLink(url, source_system, source_component)
+        except OSError as e:
+            from rctfc.errors import LinkError
+
+            raise LinkError(f"link {url!r}: cannot open: {e.strerror or e}") from e
+    return MavutilLink(url, source_system, source_component)

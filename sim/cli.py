@@ -1,0 +1,94 @@
+"""`rctfc sim` / `python -m sim`: run the bundled quadrotor simulator as an autopilot on a MAVLink link."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+
+from rctfc.errors import InputError
+from sim.telemetry import Home
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="nominal", help="scenario name (sim/scenarios/NAME.yaml) or path")
+    p.add_argument("--link", default="udpin:127.0.0.1:14540",
+                   help="controller link, a pymavlink connection string (default %(default)s)")
+    p.add_argument("--gcs", action="append", default=[], metavar="URL",
+                   help="ground station / dashboard output, e.g. udpout:127.0.0.1:14550 (repeatable)")
+    clock = p.add_mutually_exclusive_group()
+    clock.add_argument("--lockstep", dest="lockstep", action="store_true", default=True,
+                       help="advance one control period per controller command (default)")
+    clock.add_argument("--realtime", dest="lockstep", action="store_false", help="pace steps by the wall clock")
+    p.add_argument("--speed", type=float, default=1.0, help="real-time mode: sim seconds per wall second")
+    p.add_argument("--duration", type=float, default=None, help="stop after this much sim time (s)")
+    p.add_argument("--system-id", type=int, default=1, help="MAVLink system id (default %(default)s)")
+    p.add_argument("--seed", type=int, default=None, help="override the scenario's random seed")
+    p.add_argument("--home", default="47.397742,8.545594,488.0", help="LAT,LON,ALT of the local origin")
+    p.add_argument("--link-timeout", type=float, default=0.5,
+                   help="lockstep: armed with no command this long (wall s) -> free running (default %(default)s)")
+    p.add_argument("--report", default=None, metavar="PATH", help="write a JSON run report here on exit")
+
+
+def _parse_home(text: str) -> Home:
+    try:
+        lat, lon, alt = (float(x) for x in text.split(","))
+    except ValueError:
+        raise InputError(f"--home: expected LAT,LON,ALT in degrees and metres, got {text!r}") from None
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise InputError(f"--home: latitude must be in [-90, 90] and longitude in [-180, 180], got {text!r}")
+    return Home(lat, lon, alt)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sim.scenario import load_scenario
+    from sim.server import SimOptions, SimServer
+
+    if args.speed <= 0:
+        raise InputError(f"--speed: must be > 0, got {args.speed}")
+    if not 1 <= args.system_id <= 255:
+        raise InputError(f"--system-id: must be in 1..255, got {args.system_id}")
+    scenario = load_scenario(args.scenario)
+    if args.seed is not None:
+        from dataclasses import replace
+
+        scenario = replace(scenario, seed=args.seed)
+    if args.lockstep and scenario.control_rate_hz > 1000:
+        raise InputError(f"{scenario.name}: control_rate_hz: {scenario.control_rate_hz} is too fast for lockstep "
+                         "(allowed: <= 1000 Hz, commands are matched by millisecond time stamps)")
+    options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed,
+                         duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
+                         link_timeout_s=args.link_timeout)
+    server = SimServer(scenario, options)
+
+    def stop(signum, frame):
+        server.stop_requested = True
+
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    ctrl = server.controller.link
+    print(f"rctfc sim: scenario={scenario.name} clock={'lockstep' if args.lockstep else 'realtime'} "
+          f"link={ctrl.url} controller-connect={ctrl.local_url} "
+          f"gcs={','.join(o.link.url for o in server.outputs[1:]) or '-'}", flush=True)
+    try:
+        server.run()
+    finally:
+        server.close()
+        for s, h in old.items():
+            signal.signal(s, h)
+        rep = server.report()
+        c = rep["counters"]
+        print(f"rctfc sim: stopped at t={rep['sim_time_s']:.3f} s after {c['steps']} steps in "
+              f"{rep['wall_time_s']:.2f} s wall; resends={c['resends']} stale={c['stale_commands']} "
+              f"late={c['late']} rejected={sum(v for k, v in c.items() if k.startswith('rejected'))} "
+              f"failsafes={rep['failsafes']} crash={rep['crash'] or 'no'}", flush=True)
+        if args.report:
+            with open(args.report, "w") as f:
+                json.dump(rep, f, indent=2)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    from rctfc.cli import main as rctfc_main
+
+    return rctfc_main(["sim", *(sys.argv[1:] if argv is None else argv)])

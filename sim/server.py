@@ -1,0 +1,335 @@
+"""The simulator process's loop: a plant behind an autopilot-like MAVLink link (the I/O edge).
+
+Clocks
+- Lockstep (default): sim time advances one control period when the controller's
+  SET_ACTUATOR_CONTROL_TARGET for the state just sent arrives (matched by time stamp, so a duplicated
+  or stale command never steps twice). The command computed from the state at t_k is applied over
+  [t_k, t_k+1): no extra step of delay. If no command arrives within `resend_s` (wall), the state is
+  sent again (a lost datagram never hangs the loop). Disarmed with no controller, time stays frozen, so
+  identical inputs give bit-identical trajectories. Armed with no valid command for `link_timeout_s`
+  (wall), the simulator falls back to real-time free running, so that the failsafe (counted in sim
+  time) can act; lockstep resumes when commands do.
+- Real time: steps paced by the wall clock times `speed`; the newest valid command is held (zero-order
+  hold); a step whose command is not for the previous state counts as `late`.
+
+Streams are timed on a stream clock: sim time, plus wall time spent waiting while nothing steps.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import time
+from dataclasses import dataclass, field
+
+from rctfc.link import Link, open_link
+from sim import telemetry
+from sim.autopilot import (
+    ARM_FORCE_MAGIC,
+    MAV_RESULT_ACCEPTED,
+    MAV_RESULT_DENIED,
+    MAV_RESULT_UNSUPPORTED,
+    PX4_MAIN_AUTO,
+    PX4_SUB_AUTO_LAND,
+    Autopilot,
+    FailsafeConfig,
+    check_actuator_command,
+)
+from sim.streams import StreamSchedule
+
+LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC", "PING",
+              "REQUEST_DATA_STREAM", "SET_MESSAGE_INTERVAL"}
+MSG_AUTOPILOT_VERSION = 148
+
+
+@dataclass
+class SimOptions:
+    link_url: str = "udpin:127.0.0.1:14540"
+    gcs_urls: list[str] = field(default_factory=list)
+    lockstep: bool = True
+    speed: float = 1.0  # real-time mode: sim seconds per wall second
+    duration_s: float | None = None  # sim time; None runs until stopped
+    system_id: int = 1
+    resend_s: float = 0.02  # lockstep: resend the state after this much wall time without a command
+    link_timeout_s: float = 0.5  # lockstep: armed and silent this long (wall) -> free running
+    home: telemetry.Home = field(default_factory=telemetry.Home)
+
+
+class Output:
+    """One MAVLink output (the controller link or a ground station) with its own stream rates."""
+
+    def __init__(self, link: Link, is_controller: bool) -> None:
+        self.link = link
+        self.is_controller = is_controller
+        self.streams = StreamSchedule()
+        self.peer_seen = False
+
+
+class SimServer:
+    def __init__(self, scenario, options: SimOptions) -> None:
+        self.scenario = scenario
+        self.options = options
+        self.plant = scenario.make_plant()
+        self.sensors = scenario.make_sensors() if hasattr(scenario, "make_sensors") else None
+        self.autopilot = Autopilot(
+            scenario.nominal,
+            FailsafeConfig(failsafe_timeout_s=scenario.failsafe_timeout_s),
+            scenario.ground.enabled,
+        )
+        self.period_us = round(1e6 / scenario.control_rate_hz)
+        self.substeps = max(1, round(scenario.physics_rate_hz / scenario.control_rate_hz))
+        self.dt_phys_s = self.period_us * 1e-6 / self.substeps
+        self.tick = 0
+        self.stream_clock_s = 0.0
+        self.applied: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+        self.counters: dict[str, int] = {
+            "steps": 0, "resends": 0, "stale_commands": 0, "late": 0, "free_run_steps": 0,
+            "rejected_target": 0, "rejected_group": 0, "rejected_range": 0, "rejected_non_finite": 0,
+            "rejected_source": 0, "forwarded": 0,
+        }
+        self.stop_requested = False
+        sid = options.system_id
+        self.controller = Output(open_link(options.link_url, sid, 1), True)
+        self.outputs = [self.controller] + [Output(open_link(u, sid, 1), False) for u in options.gcs_urls]
+        self._by_fd = {o.link.fileno(): o for o in self.outputs}
+        self._fds = list(self._by_fd)
+        self._last_valid_wall = -math.inf
+        self._cmd_stamp_ms = -1  # stamp (ms) of the newest accepted command
+        self._t0_wall = time.monotonic()
+        self._report_state()
+
+    # --- time ---------------------------------------------------------------------------------
+    @property
+    def t_us(self) -> int:
+        return self.tick * self.period_us
+
+    @property
+    def t_s(self) -> float:
+        return self.tick * self.period_us * 1e-6
+
+    def _matches_tick(self, time_usec: int) -> bool:
+        """A command is for the current state if it echoes its time stamp (in us, or in ms as MAVSDK does)."""
+        t_ms = self.t_us // 1000
+        return time_usec // 1000 == t_ms or time_usec == t_ms
+
+    # --- the loop ------------------------------------------------------------------------------
+    def run(self) -> None:
+        self._publish()
+        wall_next = time.monotonic()
+        end_tick = None if self.options.duration_s is None else round(self.options.duration_s * 1e6 / self.period_us)
+        while not self.stop_requested and (end_tick is None or self.tick < end_tick):
+            now = time.monotonic()
+            lockstep = self.options.lockstep and not (
+                self.autopilot.armed and now - self._last_valid_wall > self.options.link_timeout_s
+            )
+            if lockstep:
+                if self._wait_lockstep():
+                    self._advance()
+                wall_next = time.monotonic()
+            else:
+                self._wait_until(wall_next)
+                if self._cmd_stamp_ms != self.t_us // 1000:
+                    self.counters["late"] += 1
+                if self.options.lockstep:
+                    self.counters["free_run_steps"] += 1
+                self._advance()
+                speed = self.options.speed if not self.options.lockstep else 1.0
+                wall_next = max(wall_next + self.period_us * 1e-6 / speed, time.monotonic() - 0.1)
+        self._flush_statustexts()
+
+    def _poll(self, timeout_s: float) -> bool:
+        """Wait up to timeout_s for input on any output and handle it. True if the current tick's command came."""
+        if len(self._fds) == 1:
+            msgs = self.controller.link.recv(timeout_s)
+            return self._handle_all(self.controller, msgs) if msgs else False
+        ready, _, _ = select.select(self._fds, [], [], max(0.0, timeout_s))
+        got = False
+        for fd in ready:
+            out = self._by_fd[fd]
+            while msgs := out.link.recv(0.0):
+                got = self._handle_all(out, msgs) or got
+        return got
+
+    def _wait_lockstep(self) -> bool:
+        deadline = time.monotonic() + self.options.resend_s
+        while not self.stop_requested:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                break
+            if self._poll(remaining):
+                return True
+        self.counters["resends"] += 1
+        self.stream_clock_s += self.options.resend_s
+        self._publish(state_only=False)
+        return False
+
+    def _wait_until(self, wall_deadline: float) -> None:
+        while not self.stop_requested:
+            remaining = wall_deadline - time.monotonic()
+            if remaining <= 0:
+                return
+            self._poll(remaining)
+
+    def _advance(self) -> None:
+        rotors = self.autopilot.rotor_commands(self.plant)
+        self.plant.command_rotors(rotors)
+        for _ in range(self.substeps):
+            self.plant.step(self.dt_phys_s)
+        self.tick += 1
+        self.counters["steps"] += 1
+        self.stream_clock_s += self.period_us * 1e-6
+        self.applied = rotors if rotors is not None else (0.0, 0.0, 0.0, 0.0)
+        self.autopilot.update(self.t_s, self.plant)
+        self._report_state()
+        self._publish()
+
+    def _report_state(self) -> None:
+        s = self.plant.vehicle_state()
+        self.reported = self.sensors.measure(s) if self.sensors is not None else s
+
+    # --- output -------------------------------------------------------------------------------
+    def _publish(self, state_only: bool = False) -> None:
+        t_us = self.t_us
+        t_ms = t_us // 1000
+        ctrl = self.controller
+        if ctrl.link.send(*telemetry.state_pair(ctrl.link.mav, self.reported, t_ms)) and not ctrl.peer_seen:
+            ctrl.peer_seen = True
+        if state_only:
+            return
+        for out in self.outputs:
+            due = out.streams.due(self.stream_clock_s)
+            if out.is_controller:
+                due = [n for n in due if n not in ("ATTITUDE_QUATERNION", "LOCAL_POSITION_NED")]
+            if due:
+                mav = out.link.mav
+                out.link.send(*[telemetry.build(n, mav, self.reported, t_ms, t_us, self.autopilot, self.plant,
+                                                self.options.home, self.applied, self.counters) for n in due])
+        if self.autopilot.messages:
+            self._flush_statustexts()
+
+    def _flush_statustexts(self) -> None:
+        for severity, text in self.autopilot.messages:
+            for out in self.outputs:
+                out.link.send(out.link.mav.statustext_encode(severity, text[:50].encode()))
+        self.autopilot.messages.clear()
+
+    # --- input --------------------------------------------------------------------------------
+    def _handle_all(self, out: Output, msgs) -> bool:
+        got = False
+        for m in msgs:
+            got = self._handle(out, m) or got
+        return got
+
+    def _handle(self, out: Output, m) -> bool:
+        mtype = m.get_type()
+        if mtype == "SET_ACTUATOR_CONTROL_TARGET":
+            return self._on_actuator(out, m)
+        if not out.peer_seen:
+            out.peer_seen = True
+            out.link.send(telemetry.heartbeat(out.link.mav, self.autopilot))
+        if mtype == "COMMAND_LONG":
+            self._on_command(out, m)
+        elif mtype == "COMMAND_INT":
+            if m.target_system in (0, self.options.system_id):
+                out.link.send(out.link.mav.command_ack_encode(m.command, MAV_RESULT_UNSUPPORTED, 0, 0,
+                                                              m.get_srcSystem(), m.get_srcComponent()))
+        elif mtype == "TIMESYNC":
+            if m.tc1 == 0:
+                now_ns = time.monotonic_ns() - int(self._t0_wall * 1e9)
+                out.link.send(out.link.mav.timesync_encode(now_ns, m.ts1))
+        elif mtype == "PING":
+            if m.target_system == 0:
+                out.link.send(out.link.mav.ping_encode(m.time_usec, m.seq, m.get_srcSystem(), m.get_srcComponent()))
+        elif out.is_controller and mtype not in LOCAL_ONLY:
+            buf = bytes(m.get_msgbuf())
+            for gcs in self.outputs[1:]:
+                gcs.link.send_bytes(buf)
+            self.counters["forwarded"] += 1
+        return False
+
+    def _on_actuator(self, out: Output, m) -> bool:
+        if not out.is_controller:
+            self.counters["rejected_source"] += 1
+            return False
+        reason = check_actuator_command(m, self.options.system_id)
+        if reason is not None:
+            self.counters["rejected_" + reason] += 1
+            return False
+        if self.options.lockstep and not self._free_running_now():
+            if not self._matches_tick(m.time_usec):
+                self.counters["stale_commands"] += 1
+                return False
+        self.autopilot.accept_command(m.controls, self.t_s)
+        self._last_valid_wall = time.monotonic()
+        t_ms = self.t_us // 1000
+        self._cmd_stamp_ms = t_ms if self._matches_tick(m.time_usec) else -1
+        return True
+
+    def _free_running_now(self) -> bool:
+        return self.autopilot.armed and time.monotonic() - self._last_valid_wall > self.options.link_timeout_s
+
+    def _on_command(self, out: Output, m) -> None:
+        if m.target_system not in (0, self.options.system_id) or m.target_component not in (0, 1):
+            return
+        ap, p = self.autopilot, self.plant
+        cmd = m.command
+        result = MAV_RESULT_UNSUPPORTED
+        extra = None
+        if cmd == 400:  # MAV_CMD_COMPONENT_ARM_DISARM
+            result = ap.arm(m.param1 > 0.5, round(m.param2) == ARM_FORCE_MAGIC, self.t_s, p.on_ground, p.pos)
+            if result == MAV_RESULT_ACCEPTED and ap.armed:
+                self._last_valid_wall = time.monotonic()
+        elif cmd == 176:  # MAV_CMD_DO_SET_MODE
+            if int(m.param1) & 1:
+                result = ap.set_mode(int(m.param2), int(m.param3), self.t_s, p.pos)
+                self._last_valid_wall = time.monotonic()
+            else:
+                result = MAV_RESULT_DENIED
+        elif cmd == 21:  # MAV_CMD_NAV_LAND
+            result = ap.set_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LAND, self.t_s, p.pos)
+        elif cmd == 511:  # MAV_CMD_SET_MESSAGE_INTERVAL
+            ok = out.streams.set_interval_us(m.param1, m.param2)
+            result = MAV_RESULT_ACCEPTED if ok else MAV_RESULT_UNSUPPORTED
+        elif cmd == 510:  # MAV_CMD_GET_MESSAGE_INTERVAL
+            extra = out.link.mav.message_interval_encode(int(m.param1), out.streams.interval_us(m.param1))
+            result = MAV_RESULT_ACCEPTED
+        elif cmd in (512, 520):  # MAV_CMD_REQUEST_MESSAGE, MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES
+            extra, result = self._requested(out, MSG_AUTOPILOT_VERSION if cmd == 520 else int(m.param1))
+        out.link.send(out.link.mav.command_ack_encode(cmd, result, 0, 0, m.get_srcSystem(), m.get_srcComponent()))
+        if extra is not None:
+            out.link.send(extra)
+        if ap.messages:
+            self._flush_statustexts()
+
+    def _requested(self, out: Output, msg_id: int):
+        from sim.streams import NAMES_BY_ID
+
+        mav = out.link.mav
+        if msg_id == MSG_AUTOPILOT_VERSION:
+            return telemetry.autopilot_version(mav), MAV_RESULT_ACCEPTED
+        name = NAMES_BY_ID.get(msg_id)
+        if name is None:
+            return None, MAV_RESULT_UNSUPPORTED
+        msg = telemetry.build(name, mav, self.reported, self.t_us // 1000, self.t_us, self.autopilot, self.plant,
+                              self.options.home, self.applied, self.counters)
+        return msg, MAV_RESULT_ACCEPTED
+
+    def report(self) -> dict:
+        wall = time.monotonic() - self._t0_wall
+        return {
+            "sim_time_s": self.t_s,
+            "wall_time_s": wall,
+            "armed": self.autopilot.armed,
+            "mode": self.autopilot.mode_name,
+            "crash": self.autopilot.crash_reason,
+            "failsafes": self.autopilot.failsafe_count,
+            "counters": dict(self.counters),
+            "position_ned_m": list(self.plant.pos),
+        }
+
+    def close(self) -> None:
+        if self.autopilot.armed:
+            self.autopilot.disarm("simulator stopping")
+        self._flush_statustexts()
+        for out in self.outputs:
+            out.link.close()
