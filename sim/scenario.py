@@ -231,7 +231,7 @@ def _vehicle(r: _Reader, item: tuple[Node, Node] | None) -> tuple[VehicleParams,
     max_thrust = 4.0 * params.k_fw_n_s2 * params.w2_max
     weight = params.mass_kg * params.g_m_s2
     if max_thrust <= weight:
-        r.fail(node, "vehicle", f"cannot hover: full thrust 4 k_fw w_max^2 = {max_thrust:.3g} N "
+        r.fail(item[0], "vehicle", f"cannot hover: full thrust 4 k_fw w_max^2 = {max_thrust:.3g} N "
                f"<= weight m g = {weight:.3g} N (allowed: full thrust above the weight)")
     return params, node
 
