@@ -11,8 +11,9 @@ Rotor layout "+" (eq 3): 1 front (+x), 2 left (-y), 3 behind (-x), 4 right (+y).
 d_f is in NED (N), d_tau in body FRD (N m). J is diagonal (VehicleParams has jx, jy, jz).
 
 Ground: a horizontal plane at z = ground.z_m. While on it the vehicle is held at rest, level (yaw kept),
-until the net vertical force points up; then it lifts off. Touching it faster than crash_speed_m_s, or a
-tilt past crash_tilt_rad at any time, sets `crashed` to a reason. Crash policy: the plant keeps
+until the net vertical force points up; then it lifts off. Touching down stops it dead (no sliding or
+bouncing), level, yaw kept. Touching down faster than crash_speed_m_s, or a tilt past crash_tilt_rad
+at any time, sets `crashed` to a reason. Crash policy: the plant keeps
 integrating with the rotors cut (commands ignored, w -> 0 through the motor lag), so a crashed vehicle
 falls and comes to rest on the ground if there is one; `crashed` keeps the first reason until reset().
 """

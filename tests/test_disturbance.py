@@ -154,3 +154,22 @@ def test_sensor_noise_is_seeded_and_has_the_configured_size():
 def test_negative_noise_rejected():
     with pytest.raises(ValueError):
         SensorModel(SensorNoiseConfig(pos_std_m=-1.0))
+
+
+def test_gusts_and_noise_repeat_across_processes():
+    """Seeds are strings hashed by random.Random (sha512), not by hash(): PYTHONHASHSEED must not matter."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "from sim.scenario import load_scenario\n"
+        "s = load_scenario('gusty'); p = s.make_plant()\n"
+        "print(p.disturbance.force(7.3), p.disturbance.torque(2.2), s.make_sensors().measure(p.vehicle_state()))\n"
+    )
+    outs = set()
+    for h in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": h}
+        outs.add(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                check=True).stdout)
+    assert len(outs) == 1 and "(" in outs.pop()
