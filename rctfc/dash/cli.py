@@ -1,0 +1,86 @@
+"""`rctfc dash URL`: live terminal telemetry dashboard on any MAVLink stream (read-only)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from rctfc.errors import InputError, LinkError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("url", help="pymavlink connection string, e.g. udpin:127.0.0.1:14550, "
+                        "udpout:127.0.0.1:14550, tcp:127.0.0.1:5760, /dev/ttyUSB0,57600")
+    parser.add_argument("--once", action="store_true",
+                        help="collect for --seconds, print one plain snapshot and exit (exit 3 if nothing came)")
+    parser.add_argument("--seconds", type=float, default=None,
+                        help="how long to collect with --once (default 2), or to run the live view (default: "
+                        "until Ctrl-C)")
+    parser.add_argument("--rate", type=float, default=5.0, help="redraw rate in Hz (default 5; data is read "
+                        "at full rate)")
+    parser.add_argument("--no-heartbeat", action="store_true",
+                        help="send nothing at all (default: a GCS HEARTBEAT once a second, so that udpout "
+                        "peers learn our address)")
+    parser.add_argument("--timesync", action="store_true",
+                        help="also send a TIMESYNC request once a second and show the round trip")
+    parser.add_argument("--sysid", type=int, default=None,
+                        help="vehicle system id to show (default: the first vehicle HEARTBEAT)")
+    parser.add_argument("--stale", type=float, default=2.0, help="seconds without data before it is shown "
+                        "as STALE (default 2)")
+    parser.add_argument("--dialect", default="common", help="pymavlink MAVLink 2 dialect (default common)")
+    parser.add_argument("--width", type=int, default=None, help="output width in columns for snapshots "
+                        "(default: the terminal's, 80 for pipes)")
+    parser.add_argument("--plain-every", type=float, default=5.0,
+                        help="without a terminal, print a snapshot every this many seconds (default 5)")
+
+
+def _check(args: argparse.Namespace) -> None:
+    def positive(name: str, value: float | None, allow_none: bool = True) -> None:
+        if value is None and allow_none:
+            return
+        if value is None or not math.isfinite(value) or value <= 0:
+            raise InputError(f"--{name} {value}: must be a positive number")
+
+    positive("seconds", args.seconds)
+    positive("rate", args.rate, False)
+    positive("stale", args.stale, False)
+    positive("plain-every", args.plain_every, False)
+    if args.rate > 50:
+        raise InputError(f"--rate {args.rate}: at most 50 Hz (data is read at full rate anyway)")
+    if args.sysid is not None and not 1 <= args.sysid <= 255:
+        raise InputError(f"--sysid {args.sysid}: must be 1..255")
+    if args.width is not None and not 40 <= args.width <= 1000:
+        raise InputError(f"--width {args.width}: must be 40..1000")
+
+
+def _console(args: argparse.Namespace):  # noqa: ANN202 (rich Console)
+    from rich.console import Console
+
+    return Console(width=args.width) if args.width else Console()
+
+
+def _announce(source) -> None:  # noqa: ANN001
+    if source.url.rstrip().endswith(":0"):  # ephemeral port: say which one we got
+        print(f"rctfc dash: listening on {source.local_address()}", file=sys.stderr, flush=True)
+
+
+def run(args: argparse.Namespace) -> int:
+    _check(args)
+    from rctfc.dash.app import collect, run_dashboard
+    from rctfc.dash.view import render
+
+    if args.once:
+        seconds = args.seconds or 2.0
+        model = collect(args.url, seconds, heartbeat=not args.no_heartbeat, timesync=args.timesync,
+                        sysid=args.sysid, stale_s=args.stale, dialect=args.dialect, on_open=_announce)
+        if model.link.messages == 0:
+            lk = model.link
+            extra = f" ({lk.bad_datagrams} invalid datagrams, {lk.bad_bytes} bad bytes)" if lk.bad_bytes else ""
+            raise LinkError(f"no MAVLink message received on {args.url} in {seconds:g} s{extra}")
+        _console(args).print(render(model, f"rctfc dash {args.url}"))
+        return 0
+    run_dashboard(args.url, console=_console(args), seconds=args.seconds, redraw_hz=args.rate,
+                  heartbeat=not args.no_heartbeat, timesync=args.timesync, sysid=args.sysid,
+                  stale_s=args.stale, dialect=args.dialect, plain_every_s=args.plain_every, on_open=_announce)
+    return 0

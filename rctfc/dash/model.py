@@ -1,0 +1,568 @@
+"""Telemetry model of the dashboard: pure state fed with pymavlink message objects.
+
+No sockets and no clocks here: the I/O layer calls `handle(msg, now_s)` for every decoded message,
+`bad_data(now_s, reason, nbytes)` for every invalid piece of input and `tick(now_s)` before a redraw
+(`now_s` is a monotonic wall-clock time in seconds). The view only reads the model.
+Units: SI, NED inertial frame, FRD body frame, quaternions [w, x, y, z], vehicle time in seconds since
+boot (from `time_boot_ms`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from rctfc.dash.seqloss import SeqTracker
+from rctfc.quat import Quat, Vec3, from_euler, qconj, qmul, to_euler
+from rctfc.vehicle import VehicleParams
+
+# MAVLink constants (common.xml) used below
+MAV_TYPE_GCS = 6
+MAV_AUTOPILOT_INVALID = 8
+MAV_AUTOPILOT_PX4 = 12
+MAV_MODE_FLAG_SAFETY_ARMED = 128
+MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
+NON_VEHICLE_TYPES = frozenset({6, 18, 26, 27, 30, 31, 32, 33, 34, 36, 38, 39, 40, 41})  # GCS, companion...
+FAILSAFE_STATES = frozenset({5, 6, 8})  # MAV_STATE_CRITICAL, EMERGENCY, FLIGHT_TERMINATION
+POS_IGNORE_MASK = 0x7  # POSITION_TARGET_TYPEMASK X/Y/Z_IGNORE
+VEL_IGNORE_MASK = 0x38  # VX/VY/VZ_IGNORE
+
+PX4_MAIN_MODES = {1: "MANUAL", 2: "ALTCTL", 3: "POSCTL", 4: "AUTO", 5: "ACRO", 6: "OFFBOARD",
+                  7: "STABILIZED", 8: "RATTITUDE", 9: "SIMPLE", 10: "TERMINATION"}
+PX4_AUTO_SUB_MODES = {1: "READY", 2: "TAKEOFF", 3: "LOITER", 4: "MISSION", 5: "RTL", 6: "LAND",
+                      8: "FOLLOW_TARGET", 9: "PRECLAND", 10: "VTOL_TAKEOFF"}
+PX4_POSCTL_SUB_MODES = {1: "ORBIT", 2: "SLOW"}
+SEVERITY = ("EMERGENCY", "ALERT", "CRITICAL", "ERROR", "WARNING", "NOTICE", "INFO", "DEBUG")
+LANDED_STATES = {0: "UNDEFINED", 1: "ON_GROUND", 2: "IN_AIR", 3: "TAKEOFF", 4: "LANDING"}
+
+
+def _enum_names(enum: str, prefix: str) -> dict[int, str]:
+    from pymavlink.dialects.v20 import common
+
+    entries = common.enums[enum].items()
+    return {k: v.name.removeprefix(prefix) for k, v in entries if not v.name.endswith("_END")}
+
+
+MAV_TYPES = _enum_names("MAV_TYPE", "MAV_TYPE_")
+MAV_AUTOPILOTS = _enum_names("MAV_AUTOPILOT", "MAV_AUTOPILOT_")
+MAV_STATES = _enum_names("MAV_STATE", "MAV_STATE_")
+
+
+def px4_mode_name(custom_mode: int) -> str:
+    """PX4 custom mode: main_mode = bits 16..23, sub_mode = bits 24..31 (e.g. 6 << 16 = OFFBOARD)."""
+    main = (custom_mode >> 16) & 0xFF
+    sub = (custom_mode >> 24) & 0xFF
+    name = PX4_MAIN_MODES.get(main, f"MAIN{main}")
+    subs = PX4_AUTO_SUB_MODES if main == 4 else PX4_POSCTL_SUB_MODES if main == 3 else {}
+    if sub:
+        name += "." + subs.get(sub, f"SUB{sub}")
+    return name
+
+
+def _norm3(v: Vec3) -> float:
+    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+
+
+@dataclass
+class StreamInfo:
+    """One MAVLink sender (system id, component id)."""
+
+    sysid: int
+    compid: int
+    seq: SeqTracker = field(default_factory=SeqTracker)
+    mav_type: int | None = None  # from its HEARTBEAT
+    autopilot: int | None = None
+    messages: int = 0
+    last_rx_s: float = 0.0
+
+
+@dataclass
+class Vehicle:
+    sysid: int | None = None  # locked on the first vehicle HEARTBEAT (or given)
+    compid: int | None = None
+    mav_type: int | None = None
+    autopilot: int | None = None
+    base_mode: int = 0
+    custom_mode: int = 0
+    system_status: int | None = None
+    heartbeat_rx_s: float | None = None
+    time_boot_s: float | None = None  # newest vehicle time stamp (time_boot_ms / 1000)
+    time_rx_s: float | None = None
+    time_resets: int = 0  # vehicle time went backwards (a new run): tracking statistics restarted
+    landed_state: int | None = None
+    statustexts: deque = field(default_factory=lambda: deque(maxlen=5))  # (rx_s, t_boot_s, severity, text)
+    failsafe_text: str | None = None  # last STATUSTEXT that mentions "failsafe"
+
+    @property
+    def armed(self) -> bool:
+        return bool(self.base_mode & MAV_MODE_FLAG_SAFETY_ARMED)
+
+    @property
+    def mode(self) -> str:
+        if self.heartbeat_rx_s is None:
+            return "?"
+        if not self.base_mode & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and self.custom_mode == 0:
+            return f"base_mode 0x{self.base_mode:02x}"
+        if self.autopilot == MAV_AUTOPILOT_PX4 or self.autopilot is None or self.autopilot == 0:
+            return px4_mode_name(self.custom_mode)
+        return f"custom {self.custom_mode}"
+
+    @property
+    def failsafe(self) -> bool:
+        return self.system_status in FAILSAFE_STATES
+
+
+@dataclass
+class Tracking:
+    """Position tracking: LOCAL_POSITION_NED against POSITION_TARGET_LOCAL_NED (m, m/s, NED)."""
+
+    pos: Vec3 | None = None
+    vel: Vec3 | None = None
+    t_s: float | None = None  # vehicle time of pos
+    rx_s: float | None = None
+    ref_pos: Vec3 | None = None
+    ref_vel: Vec3 | None = None
+    ref_yaw_rad: float | None = None
+    ref_t_s: float | None = None
+    ref_rx_s: float | None = None
+    err: Vec3 | None = None  # pos - ref at the time of pos (actual - desired)
+    err_norm: float | None = None
+    n: int = 0  # error samples in the statistics
+    sumsq: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    sumsq_norm: float = 0.0
+    max_abs: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    max_norm: float = 0.0
+    since_t_s: float | None = None  # vehicle time of the first sample in the statistics
+    history: deque = field(default_factory=deque)  # [bin index, max error norm in the bin]
+
+    def rms(self) -> tuple[float, float, float] | None:
+        if not self.n:
+            return None
+        s = self.sumsq
+        return (math.sqrt(s[0] / self.n), math.sqrt(s[1] / self.n), math.sqrt(s[2] / self.n))
+
+    def rms_norm(self) -> float | None:
+        return math.sqrt(self.sumsq_norm / self.n) if self.n else None
+
+
+@dataclass
+class Attitude:
+    q: Quat | None = None  # body FRD -> NED
+    euler_rad: Vec3 | None = None  # roll, pitch, yaw (ZYX)
+    rates_rad_s: Vec3 | None = None  # body rates p, q, r (FRD)
+    t_s: float | None = None
+    rx_s: float | None = None
+    source: str = ""
+    q_ref: Quat | None = None  # ATTITUDE_TARGET
+    ref_rx_s: float | None = None
+
+    def error_angle_rad(self) -> float | None:
+        """Rotation angle of q_ref^-1 (x) q, radians."""
+        if self.q is None or self.q_ref is None:
+            return None
+        w = abs(qmul(qconj(self.q_ref), self.q)[0])
+        return 2.0 * math.acos(min(1.0, w))
+
+
+@dataclass
+class Rotors:
+    """Rotor commands c_i in [0, 1] (w_i^2 = c_i w_max^2) and their saturation."""
+
+    controls: tuple[float, ...] | None = None
+    flags: tuple[str, ...] = ()  # per rotor: "" | "MAX" | "MIN" (w_min floor) | "ZERO"
+    rx_s: float | None = None
+    source: str = ""
+    samples: int = 0
+    saturated_samples: int = 0  # samples with at least one rotor saturated
+    rotor_sat: list[int] = field(default_factory=lambda: [0, 0, 0, 0])
+
+
+@dataclass
+class LinkStats:
+    first_rx_s: float | None = None
+    last_rx_s: float | None = None  # last valid MAVLink message
+    messages: int = 0
+    bytes: int = 0
+    datagrams: int = 0
+    bad_datagrams: int = 0  # datagrams with any invalid bytes in them
+    bad_crc: int = 0
+    bad_prefix: int = 0  # bytes that do not start a packet (garbage)
+    truncated: int = 0  # a packet cut off at the end of a datagram
+    bad_other: int = 0  # invalid length, flags, signature, payload
+    bad_bytes: int = 0
+    unknown: int = 0  # valid frames of message ids the dialect does not know
+    link_errors: int = 0  # transport errors (socket errors, disconnects)
+    last_error: str = ""
+    timesync_rtt_s: float | None = None
+    timesync_rx_s: float | None = None
+    timesync_pending: dict = field(default_factory=dict)  # ts1 -> rx/tx time of the request
+
+
+class TelemetryModel:
+    """Everything the dashboard shows, updated message by message."""
+
+    def __init__(self, *, sysid: int | None = None, stale_s: float = 2.0, params: VehicleParams | None = None,
+                 sat_margin: float = 0.005, history_s: float = 10.0, history_bins: int = 40,
+                 rate_window_s: float = 2.0, ref_max_age_s: float = 1.0) -> None:
+        p = params or VehicleParams()
+        self.stale_s = stale_s
+        self.rotor_floor = p.w2_min / p.w2_max  # command at the w_min floor
+        self.w_max_rad_s = p.w_max_rad_s
+        self.sat_margin = sat_margin
+        self.history_bins = history_bins
+        self.bin_s = history_s / history_bins
+        self.rate_window_s = rate_window_s
+        self.ref_max_age_s = ref_max_age_s
+        self.now_s = 0.0
+        self.fixed_sysid = sysid is not None
+        self.vehicle = Vehicle(sysid=sysid)
+        self.tracking = Tracking()
+        self.attitude = Attitude()
+        self.rotors = Rotors()
+        self.link = LinkStats()
+        self.streams: dict[tuple[int, int], StreamInfo] = {}
+        self.counts: dict[str, int] = {}  # messages per type
+        self._arrivals: dict[str, deque] = {}  # rx times per type within the rate window
+        self._first_seen: dict[str, float] = {}
+        self._rtf_samples: deque = deque()  # (wall s, vehicle s), a few seconds
+        self._handlers: dict[str, Callable[[Any, float], None]] = {
+            "HEARTBEAT": self._heartbeat,
+            "STATUSTEXT": self._statustext,
+            "LOCAL_POSITION_NED": self._local_position,
+            "POSITION_TARGET_LOCAL_NED": self._position_target,
+            "SET_POSITION_TARGET_LOCAL_NED": self._position_target,
+            "ATTITUDE_QUATERNION": self._attitude_quaternion,
+            "ATTITUDE": self._attitude_euler,
+            "ATTITUDE_TARGET": self._attitude_target,
+            "ACTUATOR_CONTROL_TARGET": self._actuators,
+            "SET_ACTUATOR_CONTROL_TARGET": self._actuators,
+            "TIMESYNC": self._timesync,
+            "SYSTEM_TIME": self._vehicle_time_only,
+            "EXTENDED_SYS_STATE": self._extended_sys_state,
+        }
+
+    # ---- input -------------------------------------------------------------------------------------
+    def tick(self, now_s: float) -> None:
+        """Advance the model's clock without data (ages, staleness, rates)."""
+        self.now_s = max(self.now_s, now_s)
+
+    def handle(self, msg: Any, now_s: float) -> None:
+        """One decoded pymavlink message received at wall time now_s."""
+        self.tick(now_s)
+        mtype = msg.get_type()
+        if mtype == "BAD_DATA":
+            self.bad_data(now_s, getattr(msg, "reason", ""), len(msg.get_msgbuf()))
+            return
+        link = self.link
+        if link.first_rx_s is None:
+            link.first_rx_s = now_s
+        link.last_rx_s = now_s
+        link.messages += 1
+        link.bytes += len(msg.get_msgbuf())
+        self.counts[mtype] = self.counts.get(mtype, 0) + 1
+        arr = self._arrivals.get(mtype)
+        if arr is None:
+            arr = self._arrivals[mtype] = deque()
+            self._first_seen[mtype] = now_s
+        arr.append(now_s)
+        if arr[0] < now_s - self.rate_window_s:
+            self._trim(arr, now_s)
+        if mtype.startswith("UNKNOWN_"):
+            link.unknown += 1
+            self._unknown_seq(msg, now_s)
+            return
+        hdr = msg.get_header()
+        stream = self._stream(hdr.srcSystem, hdr.srcComponent)
+        stream.seq.update(hdr.seq)
+        stream.messages += 1
+        stream.last_rx_s = now_s
+        handler = self._handlers.get(mtype)
+        if handler is not None:
+            if mtype == "HEARTBEAT":
+                handler(msg, now_s)
+            elif self._from_vehicle(hdr.srcSystem, msg):
+                handler(msg, now_s)
+
+    def bad_data(self, now_s: float, reason: str = "", nbytes: int = 0) -> None:
+        """Invalid input: reason as given by pymavlink ('Bad prefix', 'invalid MAVLink CRC ...') or
+        'truncated'."""
+        self.tick(now_s)
+        link = self.link
+        link.bad_bytes += nbytes
+        r = reason.lower()
+        if "prefix" in r:
+            link.bad_prefix += 1
+        elif "crc" in r:
+            link.bad_crc += 1
+        elif "truncated" in r:
+            link.truncated += 1
+        else:
+            link.bad_other += 1
+
+    def bad_datagram(self, now_s: float) -> None:
+        self.tick(now_s)
+        self.link.bad_datagrams += 1
+
+    def datagram(self, now_s: float) -> None:
+        self.link.datagrams += 1
+
+    def link_error(self, now_s: float, text: str) -> None:
+        self.tick(now_s)
+        self.link.link_errors += 1
+        self.link.last_error = text
+
+    def timesync_sent(self, ts1: int, now_s: float) -> None:
+        """The I/O layer sent a TIMESYNC request with this ts1: a reply gives the round trip."""
+        self._timesync_pending(ts1, now_s)
+
+    # ---- queries -----------------------------------------------------------------------------------
+    def age(self, rx_s: float | None) -> float | None:
+        return None if rx_s is None else max(0.0, self.now_s - rx_s)
+
+    def is_stale(self, rx_s: float | None) -> bool:
+        """True if that data never came or is older than stale_s."""
+        return rx_s is None or self.now_s - rx_s > self.stale_s
+
+    @property
+    def link_state(self) -> str:
+        """'NO DATA' before the first message, 'STALE' after stale_s without one, else 'OK'."""
+        if self.link.last_rx_s is None:
+            return "NO DATA"
+        return "STALE" if self.is_stale(self.link.last_rx_s) else "OK"
+
+    def rates(self) -> dict[str, float]:
+        """Messages per second per type over the last rate_window_s (at now_s)."""
+        out = {}
+        now = self.now_s
+        for mtype, arr in self._arrivals.items():
+            self._trim(arr, now)
+            n = len(arr)
+            span = arr[-1] - arr[0] if n >= 2 else 0.0
+            if span > 0 and now - arr[-1] <= 2.0 * span / (n - 1):
+                out[mtype] = (n - 1) / span  # still arriving: from the mean interval
+            else:  # stopped (or a single burst): decays to 0 as the window empties
+                out[mtype] = n / max(now - self._first_seen[mtype], self.rate_window_s) if n else 0.0
+        return out
+
+    def realtime_factor(self) -> float | None:
+        """Vehicle time per wall time over the last few seconds (1.0 = real time; lockstep may differ)."""
+        s = self._rtf_samples
+        if len(s) < 2 or s[-1][0] - s[0][0] < 0.5:
+            return None
+        return (s[-1][1] - s[0][1]) / (s[-1][0] - s[0][0])
+
+    def total_loss(self) -> tuple[int, int]:
+        """(lost, received) over all senders."""
+        lost = sum(s.seq.lost for s in self.streams.values())
+        return lost, sum(s.seq.received for s in self.streams.values())
+
+    def error_history(self) -> list[float | None]:
+        """Max error norm per history bin (oldest first), None for bins without data."""
+        h = self.tracking.history
+        if not h:
+            return []
+        last = h[-1][0]
+        by_bin = {b: v for b, v in h}
+        return [by_bin.get(b) for b in range(last - self.history_bins + 1, last + 1)]
+
+    # ---- internals ---------------------------------------------------------------------------------
+    def _trim(self, arr: deque, now_s: float) -> None:
+        t0 = now_s - self.rate_window_s
+        while arr and arr[0] < t0:
+            arr.popleft()
+
+    def _stream(self, sysid: int, compid: int) -> StreamInfo:
+        key = (sysid, compid)
+        s = self.streams.get(key)
+        if s is None:
+            s = self.streams[key] = StreamInfo(sysid, compid)
+        return s
+
+    def _unknown_seq(self, msg: Any, now_s: float) -> None:
+        """Unknown message ids still use a sequence number: count it for senders already known."""
+        buf = msg.get_msgbuf()
+        if len(buf) >= 7 and buf[0] == 0xFD:
+            seq, sysid, compid = buf[4], buf[5], buf[6]
+        elif len(buf) >= 5 and buf[0] == 0xFE:
+            seq, sysid, compid = buf[2], buf[3], buf[4]
+        else:
+            return
+        s = self.streams.get((sysid, compid))
+        if s is not None:
+            s.seq.update(seq)
+            s.messages += 1
+            s.last_rx_s = now_s
+
+    def _from_vehicle(self, sysid: int, msg: Any) -> bool:
+        v = self.vehicle.sysid
+        if v is None or sysid == v:
+            return True
+        target = getattr(msg, "target_system", None)  # SET_* messages sent to the vehicle
+        return target is not None and target in (0, v)
+
+    def _vehicle_time(self, time_boot_ms: int, now_s: float) -> float:
+        v = self.vehicle
+        t = time_boot_ms * 1e-3
+        if v.time_boot_s is not None and t < v.time_boot_s - 0.5:  # a new run: restart statistics
+            v.time_resets += 1
+            self._reset_tracking_stats()
+            self._rtf_samples.clear()
+            v.time_boot_s = t
+        elif v.time_boot_s is None or t > v.time_boot_s:
+            v.time_boot_s = t
+        v.time_rx_s = now_s
+        s = self._rtf_samples
+        if not s or now_s - s[-1][0] >= 0.25:
+            s.append((now_s, v.time_boot_s))
+            while len(s) > 2 and now_s - s[1][0] >= 3.0:
+                s.popleft()
+        return t
+
+    def _reset_tracking_stats(self) -> None:
+        old = self.tracking
+        self.tracking = Tracking(ref_pos=old.ref_pos, ref_vel=old.ref_vel, ref_yaw_rad=old.ref_yaw_rad,
+                                 ref_t_s=None, ref_rx_s=old.ref_rx_s)
+        self.rotors.samples = self.rotors.saturated_samples = 0
+        self.rotors.rotor_sat = [0, 0, 0, 0]
+
+    def _heartbeat(self, msg: Any, now_s: float) -> None:
+        hdr = msg.get_header()
+        s = self._stream(hdr.srcSystem, hdr.srcComponent)
+        s.mav_type, s.autopilot = msg.type, msg.autopilot
+        v = self.vehicle
+        is_vehicle = msg.type not in NON_VEHICLE_TYPES and msg.autopilot != MAV_AUTOPILOT_INVALID
+        if not is_vehicle:
+            return
+        if v.sysid is None or (v.compid is None and hdr.srcSystem == v.sysid):
+            v.sysid, v.compid = hdr.srcSystem, hdr.srcComponent
+        if (hdr.srcSystem, hdr.srcComponent) != (v.sysid, v.compid):
+            return
+        v.mav_type, v.autopilot = msg.type, msg.autopilot
+        v.base_mode, v.custom_mode, v.system_status = msg.base_mode, msg.custom_mode, msg.system_status
+        v.heartbeat_rx_s = now_s
+
+    def _statustext(self, msg: Any, now_s: float) -> None:
+        text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode("ascii", "replace")
+        text = text.rstrip("\x00")
+        v = self.vehicle
+        v.statustexts.append((now_s, v.time_boot_s, int(msg.severity), text))
+        if "failsafe" in text.lower():
+            v.failsafe_text = text
+
+    def _extended_sys_state(self, msg: Any, now_s: float) -> None:
+        self.vehicle.landed_state = msg.landed_state
+
+    def _vehicle_time_only(self, msg: Any, now_s: float) -> None:
+        if msg.time_boot_ms:
+            self._vehicle_time(msg.time_boot_ms, now_s)
+
+    def _local_position(self, msg: Any, now_s: float) -> None:
+        t = self._vehicle_time(msg.time_boot_ms, now_s)
+        tr = self.tracking  # may have been reset by a new run
+        pos = (msg.x, msg.y, msg.z)
+        tr.pos, tr.vel, tr.t_s, tr.rx_s = pos, (msg.vx, msg.vy, msg.vz), t, now_s
+        if tr.ref_pos is None or tr.ref_t_s is None or abs(t - tr.ref_t_s) > self.ref_max_age_s:
+            tr.err = tr.err_norm = None
+            return
+        rp = tr.ref_pos
+        if tr.ref_vel is not None:  # bring the reference to the time of the position sample
+            dt = t - tr.ref_t_s
+            rv = tr.ref_vel
+            rp = (rp[0] + rv[0] * dt, rp[1] + rv[1] * dt, rp[2] + rv[2] * dt)
+        e = (pos[0] - rp[0], pos[1] - rp[1], pos[2] - rp[2])
+        n = _norm3(e)
+        if not math.isfinite(n):
+            return
+        tr.err, tr.err_norm = e, n
+        if tr.n == 0:
+            tr.since_t_s = t
+        tr.n += 1
+        ss, mx = tr.sumsq, tr.max_abs
+        for i in range(3):
+            ss[i] += e[i] * e[i]
+            if abs(e[i]) > mx[i]:
+                mx[i] = abs(e[i])
+        tr.sumsq_norm += n * n
+        if n > tr.max_norm:
+            tr.max_norm = n
+        b = int(t // self.bin_s)
+        h = tr.history
+        if h and h[-1][0] == b:
+            if n > h[-1][1]:
+                h[-1][1] = n
+        elif not h or b > h[-1][0]:
+            h.append([b, n])
+            while h and h[0][0] <= b - self.history_bins:
+                h.popleft()
+
+    def _position_target(self, msg: Any, now_s: float) -> None:
+        if msg.type_mask & POS_IGNORE_MASK:
+            return
+        tr = self.tracking
+        tr.ref_pos = (msg.x, msg.y, msg.z)
+        tr.ref_vel = None if msg.type_mask & VEL_IGNORE_MASK else (msg.vx, msg.vy, msg.vz)
+        tr.ref_yaw_rad = None if msg.type_mask & 0x400 else msg.yaw
+        tr.ref_t_s = msg.time_boot_ms * 1e-3
+        tr.ref_rx_s = now_s
+
+    def _attitude_quaternion(self, msg: Any, now_s: float) -> None:
+        a = self.attitude
+        a.t_s = self._vehicle_time(msg.time_boot_ms, now_s)
+        a.q = (msg.q1, msg.q2, msg.q3, msg.q4)
+        a.euler_rad = to_euler(a.q) if all(math.isfinite(c) for c in a.q) else None
+        a.rates_rad_s = (msg.rollspeed, msg.pitchspeed, msg.yawspeed)
+        a.rx_s, a.source = now_s, "ATTITUDE_QUATERNION"
+
+    def _attitude_euler(self, msg: Any, now_s: float) -> None:
+        a = self.attitude
+        if a.source == "ATTITUDE_QUATERNION" and not self.is_stale(a.rx_s):
+            return  # the quaternion is the primary source
+        a.t_s = self._vehicle_time(msg.time_boot_ms, now_s)
+        a.euler_rad = (msg.roll, msg.pitch, msg.yaw)
+        a.q = from_euler(msg.roll, msg.pitch, msg.yaw)
+        a.rates_rad_s = (msg.rollspeed, msg.pitchspeed, msg.yawspeed)
+        a.rx_s, a.source = now_s, "ATTITUDE"
+
+    def _attitude_target(self, msg: Any, now_s: float) -> None:
+        if msg.type_mask & 0x80:  # ATTITUDE_IGNORE
+            return
+        self.attitude.q_ref = tuple(msg.q)
+        self.attitude.ref_rx_s = now_s
+
+    def _actuators(self, msg: Any, now_s: float) -> None:
+        mtype = msg.get_type()
+        ro = self.rotors
+        if mtype == "SET_ACTUATOR_CONTROL_TARGET" and ro.source == "ACTUATOR_CONTROL_TARGET" \
+                and not self.is_stale(ro.rx_s):
+            return  # what the vehicle applies has priority over what was sent to it
+        c = tuple(float(x) for x in msg.controls[:4])
+        m, floor = self.sat_margin, self.rotor_floor
+        flags = tuple("MAX" if x >= 1.0 - m else "ZERO" if x <= m else "MIN" if x <= floor + m else ""
+                      for x in c)
+        ro.controls, ro.flags, ro.rx_s, ro.source = c, flags, now_s, mtype
+        ro.samples += 1
+        if any(flags):
+            ro.saturated_samples += 1
+            for i, f in enumerate(flags):
+                if f:
+                    ro.rotor_sat[i] += 1
+
+    def _timesync_pending(self, ts1: int, t: float) -> None:
+        p = self.link.timesync_pending
+        p[ts1] = t
+        if len(p) > 32:
+            del p[next(iter(p))]
+
+    def _timesync(self, msg: Any, now_s: float) -> None:
+        """A request (tc1 == 0) seen or sent is matched with its reply (tc1 != 0, same ts1)."""
+        if msg.tc1 == 0:
+            self._timesync_pending(msg.ts1, now_s)
+            return
+        t0 = self.link.timesync_pending.pop(msg.ts1, None)
+        if t0 is not None:
+            self.link.timesync_rtt_s = now_s - t0
+            self.link.timesync_rx_s = now_s
+
