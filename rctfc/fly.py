@@ -1,0 +1,281 @@
+"""`rctfc fly MISSION`: fly a mission end to end and leave a log and a verdict.
+
+With no `--connect`, it starts the bundled simulator (`python -m sim`) and the controller
+(`python -m rctfc control`) as two processes talking MAVLink over UDP loopback, in lockstep unless
+`--realtime`. Each flight gets a fresh folder (under `--log`, default `runs/`): flight.tlog (both
+directions), flight.csv (control tick), run.json (mission, scenario, controller, versions, summary),
+plus sim.log, control.log and sim.json (the simulator's report).
+
+Exit codes: 0 flown (and within --max-rms if given), 1 flown but the --max-rms verdict failed,
+2 bad input, 3 no link, 4 failsafe or crash, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+from datetime import datetime
+from pathlib import Path
+
+from rctfc import __version__
+from rctfc.errors import EXIT_INTERRUPTED, InputError, LinkError
+from rctfc.node.cli import add_controller_arguments
+
+EXIT_VERDICT_FAILED = 1
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("mission", help="mission file (mission/*.yaml)")
+    p.add_argument("--scenario", default=None,
+                   help="simulator scenario (default: the mission's suggestion, else nominal)")
+    p.add_argument("--connect", default=None, metavar="URL",
+                   help="fly against an already running simulator or autopilot (only the controller starts)")
+    p.add_argument("--realtime", action="store_true", help="pace the simulator by the wall clock")
+    p.add_argument("--speed", type=float, default=1.0, help="with --realtime: sim seconds per wall second")
+    p.add_argument("--log", default="runs", metavar="DIR", help="parent folder of the flight's log folder")
+    p.add_argument("--seed", type=int, default=None, help="simulator random seed (gusts, sensor noise)")
+    p.add_argument("--max-rms", type=float, default=None, metavar="M",
+                   help="verdict: fail (exit 1) if the RMS position error norm exceeds M metres")
+    p.add_argument("--no-color", action="store_true", help="plain progress lines (also NO_COLOR or no TTY)")
+    p.add_argument("--dash", action="store_true", help="show the live telemetry dashboard during the flight")
+    add_controller_arguments(p)
+
+
+def _flight_folder(parent: str, mission_name: str, controller: str) -> Path:
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", mission_name)[:40]
+    base = Path(parent) / f"{stamp}-{safe}-{controller}"
+    folder, n = base, 1
+    while folder.exists():
+        n += 1
+        folder = Path(f"{base}-{n}")
+    folder.mkdir(parents=True)
+    return folder
+
+
+def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[subprocess.Popen, str]:
+    cmd = [sys.executable, "-m", "sim", "--scenario", scenario, "--link", "udpin:127.0.0.1:0",
+           "--report", str(folder / "sim.json")]
+    if args.realtime:
+        cmd += ["--realtime", "--speed", str(args.speed)]
+    if args.seed is not None:
+        cmd += ["--seed", str(args.seed)]
+    for u in gcs_urls:
+        cmd += ["--gcs", u]
+    log = open(folder / "sim.log", "w")
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True, start_new_session=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    line = proc.stdout.readline()
+    log.write(line)
+    m = re.search(r"controller-connect=(\S+)", line)
+    if not m:
+        proc.wait(timeout=10)
+        log.close()
+        raise LinkError(f"the simulator did not start (see {folder / 'sim.log'}): "
+                        f"{(folder / 'sim.log').read_text().strip().splitlines()[-1:] or 'no output'}")
+
+    def drain() -> None:
+        for rest in proc.stdout:
+            log.write(rest)
+        log.close()
+
+    threading.Thread(target=drain, daemon=True).start()
+    return proc, m.group(1)
+
+
+class Progress:
+    """A rich progress bar with a live error line, or plain periodic lines."""
+
+    def __init__(self, plain: bool, title: str) -> None:
+        self.plain = plain
+        self.title = title
+        self._next_plain_s = 0.0
+        self._bar = None
+        if not plain:
+            from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+            from rich.progress import Progress as RichProgress
+
+            self._bar = RichProgress(TextColumn("[bold]{task.description}"), BarColumn(),
+                                     TextColumn("{task.completed:6.2f}/{task.total:.2f} s"),
+                                     TextColumn("err {task.fields[err]}"), TimeElapsedColumn())
+            self._task = self._bar.add_task(title, total=1.0, err="-")
+            self._bar.start()
+
+    def update(self, t_s: float, duration_s: float, err_m: float) -> None:
+        if self._bar is not None:
+            self._bar.update(self._task, completed=t_s, total=duration_s, err=f"{err_m:.4f} m")
+        elif t_s >= self._next_plain_s:
+            self._next_plain_s = t_s + max(1.0, duration_s / 10)
+            print(f"{self.title}: t={t_s:6.2f}/{duration_s:.2f} s  error={err_m:.4f} m", flush=True)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def run(args: argparse.Namespace) -> int:
+    from rctfc.mission import load_mission
+
+    mission = load_mission(args.mission)  # bad input fails here, before anything starts
+    if args.speed <= 0:
+        raise InputError(f"--speed: must be > 0, got {args.speed:g}")
+    scenario = args.scenario or mission.scenario or "nominal"
+    if args.connect is None:
+        from sim.scenario import load_scenario
+
+        load_scenario(scenario)  # validate before starting processes
+    folder = _flight_folder(args.log, mission.name, args.controller + ("-norct" if args.no_rct else ""))
+    plain = args.no_color or bool(os.environ.get("NO_COLOR")) or not sys.stdout.isatty() or args.dash
+    sim_proc = None
+    dash_stop = None
+    try:
+        gcs: list[str] = []
+        if args.dash:
+            dash_stop, dash_url = _start_dash()
+            gcs.append(dash_url)
+        if args.connect is None:
+            sim_proc, link = _start_sim(args, scenario, folder, gcs)
+        else:
+            link = args.connect
+        code = _run_controller(args, link, scenario, folder, plain, mission.name)
+    except KeyboardInterrupt:
+        code = EXIT_INTERRUPTED
+    finally:
+        sim_report = _stop_sim(sim_proc, folder)
+        if dash_stop is not None:
+            dash_stop.set()
+    return _finish(args, folder, code, scenario, sim_report)
+
+
+def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, title: str) -> int:
+    cmd = [sys.executable, "-m", "rctfc", "control", "--link", link, "--mission", args.mission,
+           "--scenario", scenario, "--log", str(folder), "--controller", args.controller, "--progress"]
+    if args.no_rct:
+        cmd.append("--no-rct")
+    for s in args.set:
+        cmd += ["--set", s]
+    if args.rate is not None:
+        cmd += ["--rate", str(args.rate)]
+    if args.metrics_from is not None:
+        cmd += ["--metrics-from", str(args.metrics_from)]
+    if args.duration is not None:
+        cmd += ["--duration", str(args.duration)]
+    log = open(folder / "control.log", "w")
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    progress = Progress(plain, title)
+    try:
+        for line in proc.stdout:
+            if line.startswith("PROGRESS "):
+                _, t, d, e = line.split()
+                progress.update(float(t), float(d), float(e))
+            else:
+                log.write(line)
+                if line.startswith("rctfc control: error:"):
+                    progress.close()
+                    print(line.rstrip(), file=sys.stderr)
+        return proc.wait()
+    except KeyboardInterrupt:
+        proc.send_signal(signal.SIGINT)  # the controller leaves the vehicle safe and flushes its logs
+        try:
+            for line in proc.stdout:
+                log.write(line)
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        return EXIT_INTERRUPTED
+    finally:
+        progress.close()
+        log.close()
+
+
+def _stop_sim(proc: subprocess.Popen | None, folder: Path) -> dict | None:
+    if proc is None:
+        return None
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    path = folder / "sim.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _start_dash():
+    from rctfc.dash.cli import start_background_dashboard
+
+    return start_background_dashboard()
+
+
+def _finish(args, folder: Path, code: int, scenario: str, sim_report: dict | None) -> int:
+    run_path = folder / "run.json"
+    info = json.loads(run_path.read_text()) if run_path.exists() else {}
+    summary = info.get("summary")
+    if sim_report is not None:
+        if summary is not None and sim_report.get("crash") and code == 0:
+            code = 4
+        if summary is not None and sim_report.get("failsafes") and code == 0:
+            code = 4
+    verdict = None
+    if summary is not None and args.max_rms is not None:
+        rms_norm = summary["tracking"]["rms_norm_m"]
+        verdict = "pass" if rms_norm <= args.max_rms else "fail"
+        if verdict == "fail" and code == 0:
+            code = EXIT_VERDICT_FAILED
+    info.update({
+        "scenario": scenario, "connect": args.connect, "clock": "realtime" if args.realtime else "lockstep",
+        "seed": args.seed, "simulator": sim_report, "exit_code": code, "verdict": verdict,
+        "max_rms_m": args.max_rms,
+        "versions": {"rctfc": __version__, "python": sys.version.split()[0], **_dep_versions()},
+    })
+    run_path.write_text(json.dumps(info, indent=2, default=str) + "\n")
+    _print_summary(folder, info, code)
+    return code
+
+
+def _dep_versions() -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in ("pymavlink", "numpy", "pyyaml", "rich"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            pass
+    return out
+
+
+def _print_summary(folder: Path, info: dict, code: int) -> None:
+    summary = info.get("summary")
+    print(f"rctfc fly: log {folder}")
+    if summary is None:
+        print(f"rctfc fly: no flight summary (exit {code}); see {folder / 'control.log'}")
+        return
+    tr = summary["tracking"]
+    rms, mx = tr["rms_m"], tr["max_m"]
+    sim = info.get("simulator") or {}
+    print(f"  outcome      {summary['outcome']} (exit {code})")
+    print(f"  flown        {summary['flown_s']:.2f} s mission time, {summary['control_cycles']} control cycles")
+    print(f"  RMS error    x {rms['x']:.4f}  y {rms['y']:.4f}  z {rms['z']:.4f} m  (norm {tr['rms_norm_m']:.4f} m, "
+          f"t >= {tr['metrics_from_s']:g} s)")
+    print(f"  max error    x {mx['x']:.4f}  y {mx['y']:.4f}  z {mx['z']:.4f} m")
+    print(f"  saturation   {tr['saturation_s']:.3f} s")
+    crash = sim.get("crash") or summary.get("crash")
+    failsafes = max(summary["failsafes"], sim.get("failsafes", 0))
+    print(f"  failsafes    {failsafes}" + (f"  crash: {crash}" if crash else ""))
+    if sim:
+        print(f"  simulator    {sim['sim_time_s']:.2f} s sim in {sim['wall_time_s']:.2f} s wall; "
+              f"resends {sim['counters']['resends']}, rejected "
+              f"{sum(v for k, v in sim['counters'].items() if k.startswith('rejected'))}")
+    if info.get("verdict"):
+        print(f"  verdict      {info['verdict']} (RMS norm {tr['rms_norm_m']:.4f} m, limit {info['max_rms_m']:g} m)")
+
+

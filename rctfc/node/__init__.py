@@ -1,0 +1,1 @@
+"""The offboard controller process: MAVLink in, the control law, MAVLink out, flight logs."""

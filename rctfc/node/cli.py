@@ -1,0 +1,127 @@
+"""`rctfc control`: the offboard controller process."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from pathlib import Path
+
+from rctfc.errors import EXIT_INTERRUPTED, InputError, RctfcError
+
+CONTROLLERS = ("rct", "pid", "se3")
+
+
+def add_controller_arguments(p: argparse.ArgumentParser) -> None:
+    """Options shared by `rctfc control` and `rctfc fly`."""
+    p.add_argument("--controller", choices=CONTROLLERS, default="rct", help="control law (default %(default)s)")
+    p.add_argument("--no-rct", action="store_true", help="RCT controller with the robust compensators off")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="controller option, e.g. --set gain_reading=literal --set g_tau=250,250,100 (repeatable)")
+    p.add_argument("--rate", type=float, default=None,
+                   help="control rate in Hz (default: the scenario's control_rate_hz)")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="fly only the first S seconds of the mission (short test variants)")
+    p.add_argument("--metrics-from", type=float, default=None,
+                   help="tracking metrics from this mission time on, s (default: the mission's, else 0)")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--link", default="udpout:127.0.0.1:14540",
+                   help="the vehicle, a pymavlink connection string (default %(default)s)")
+    p.add_argument("--mission", required=True, help="mission YAML file (mission/*.yaml)")
+    p.add_argument("--scenario", default=None,
+                   help="scenario whose NOMINAL vehicle parameters the controller uses (default: the mission's "
+                        "suggestion, else nominal); the true plant is never read")
+    p.add_argument("--log", default=None, metavar="DIR", help="write flight.tlog, flight.csv and run.json here")
+    p.add_argument("--heartbeat-timeout", type=float, default=10.0, help="seconds to wait for the vehicle")
+    p.add_argument("--progress", action="store_true",
+                   help="print machine-readable 'PROGRESS t_s duration_s error_m' lines (used by rctfc fly)")
+    add_controller_arguments(p)
+
+
+def parse_options(pairs: list[str], no_rct: bool) -> dict[str, str | bool]:
+    opts: dict[str, str | bool] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise InputError(f"--set {pair!r}: expected KEY=VALUE (e.g. gain_reading=literal)")
+        opts[key.strip()] = value.strip()
+    if no_rct:
+        opts["rct_enabled"] = False
+    return opts
+
+
+def build(args: argparse.Namespace):
+    """Mission, nominal parameters, controller and run info from the parsed options."""
+    from rctfc.control import make_controller
+    from rctfc.mission import load_mission
+    from sim.scenario import load_scenario
+
+    mission = load_mission(args.mission)
+    if args.duration is not None and args.duration <= 0:
+        raise InputError(f"--duration: must be > 0 s, got {args.duration:g}")
+    scenario = load_scenario(args.scenario or mission.scenario or "nominal")
+    rate = args.rate or scenario.control_rate_hz
+    if rate <= 0:
+        raise InputError(f"--rate: must be > 0 Hz, got {rate:g}")
+    options = parse_options(args.set, args.no_rct)
+    if args.no_rct and args.controller != "rct":
+        raise InputError(f"--no-rct: only applies to --controller rct, not {args.controller}")
+    controller = make_controller(args.controller, scenario.nominal, rate, **options)
+    metrics_from = args.metrics_from
+    if metrics_from is None:
+        metrics_from = getattr(mission, "metrics_from_s", 0.0) or 0.0
+    info = {
+        "mission": str(mission.source), "mission_name": mission.name, "scenario_nominal": scenario.name,
+        "controller": args.controller, "controller_options": {k: str(v) for k, v in options.items()},
+        "rate_hz": rate, "metrics_from_s": metrics_from,
+    }
+    return mission, scenario, controller, metrics_from, info
+
+
+def run(args: argparse.Namespace) -> int:
+    from rctfc.node.offboard import NodeConfig
+
+    mission, _, controller, metrics_from, info = build(args)
+    cfg = NodeConfig(link_url=args.link, heartbeat_timeout_s=args.heartbeat_timeout, metrics_from_s=metrics_from,
+                     log_dir=Path(args.log) if args.log else None, run_info={**info, "link": args.link},
+                     progress=_print_progress if args.progress else None)
+    return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration)
+
+
+def _print_progress(t_s: float, duration_s: float, err_m: float) -> None:
+    print(f"PROGRESS {t_s:.3f} {duration_s:.3f} {err_m:.5f}", flush=True)
+
+
+def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet: bool = False) -> int:
+    """Connect, arm, fly, leave safe. Returns the exit code (0 flown, 3 no link, 4 failsafe, 130 interrupted)."""
+    from rctfc.node.offboard import OffboardNode
+
+    node = OffboardNode(cfg, controller, trajectory, max_time_s)
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, on_term)
+    code, outcome = 0, "flown"
+    try:
+        node.connect()
+        node.arm_and_offboard()
+        node.run()
+    except KeyboardInterrupt:
+        code, outcome = EXIT_INTERRUPTED, "interrupted"
+    except RctfcError as e:
+        code, outcome = e.exit_code, f"error: {e}"
+        print(f"rctfc control: error: {e}", file=sys.stderr)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        summary = node.finish(outcome)
+    if not quiet:
+        tr = summary["tracking"]
+        rms, mx = tr["rms_m"], tr["max_m"]
+        print(f"rctfc control: done ({outcome}); {summary['flown_s']:.2f} s, {summary['control_cycles']} cycles; "
+              f"RMS x/y/z {rms['x']:.4f}/{rms['y']:.4f}/{rms['z']:.4f} m, max {mx['x']:.4f}/{mx['y']:.4f}/"
+              f"{mx['z']:.4f} m (t >= {tr['metrics_from_s']:g} s); saturation {tr['saturation_s']:.3f} s; "
+              f"failsafes {summary['failsafes']}", flush=True)
+    return code

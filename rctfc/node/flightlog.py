@@ -1,0 +1,111 @@
+"""Flight logs written by the controller process: a .tlog of both directions, a CSV on the control tick,
+and run.json with the summary. Files are flushed on every exit path (see `FlightLog.close`).
+
+The .tlog format is pymavlink's: for every packet an 8-byte big-endian microsecond Unix time stamp,
+then the raw MAVLink packet (written by us: pymavlink's setup_logfile writes empty logs on UDP links).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import struct
+import time
+from pathlib import Path
+
+CSV_COLUMNS = (
+    ("t_s", "s"),
+    ("ref_x_m", "m"), ("ref_y_m", "m"), ("ref_z_m", "m"),
+    ("ref_vx_m_s", "m/s"), ("ref_vy_m_s", "m/s"), ("ref_vz_m_s", "m/s"),
+    ("x_m", "m"), ("y_m", "m"), ("z_m", "m"),
+    ("vx_m_s", "m/s"), ("vy_m_s", "m/s"), ("vz_m_s", "m/s"),
+    ("qw", "1"), ("qx", "1"), ("qy", "1"), ("qz", "1"),
+    ("p_rad_s", "rad/s"), ("q_rad_s", "rad/s"), ("r_rad_s", "rad/s"),
+    ("qr_w", "1"), ("qr_x", "1"), ("qr_y", "1"), ("qr_z", "1"),
+    ("err_x_m", "m"), ("err_y_m", "m"), ("err_z_m", "m"),
+    ("thrust_n", "N"),
+    ("c1", "1"), ("c2", "1"), ("c3", "1"), ("c4", "1"),
+    ("saturated", "bool"),
+)
+FLUSH_ROWS = 1000
+
+
+class TrackingStats:
+    """Running RMS and max of the position error per axis (NED), from `t_from_s` on."""
+
+    def __init__(self, t_from_s: float = 0.0) -> None:
+        self.t_from_s = t_from_s
+        self.n = 0
+        self.sum_sq = [0.0, 0.0, 0.0]
+        self.max_abs = [0.0, 0.0, 0.0]
+        self.ticks = 0
+        self.saturated_ticks = 0
+        self.dt_s = 0.0
+        self._t_last: float | None = None
+
+    def add(self, t_s: float, err: tuple[float, float, float], saturated: bool) -> None:
+        self.ticks += 1
+        if self._t_last is not None and self.dt_s == 0.0:
+            self.dt_s = t_s - self._t_last
+        self._t_last = t_s
+        self.saturated_ticks += saturated
+        if t_s < self.t_from_s:
+            return
+        self.n += 1
+        for i in range(3):
+            e = err[i]
+            self.sum_sq[i] += e * e
+            if abs(e) > self.max_abs[i]:
+                self.max_abs[i] = abs(e)
+
+    def summary(self) -> dict:
+        rms = [math.sqrt(s / self.n) if self.n else math.nan for s in self.sum_sq]
+        return {
+            "metrics_from_s": self.t_from_s,
+            "samples": self.n,
+            "rms_m": dict(zip("xyz", rms, strict=True)),
+            "max_m": dict(zip("xyz", self.max_abs, strict=True)),
+            "rms_norm_m": math.sqrt(sum(r * r for r in rms)) if self.n else math.nan,
+            "saturation_s": self.saturated_ticks * self.dt_s,
+        }
+
+
+class FlightLog:
+    """One flight's folder: flight.tlog, flight.csv, run.json."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self._tlog = open(self.folder / "flight.tlog", "wb")
+        self._csv_file = open(self.folder / "flight.csv", "w", newline="")
+        self._csv = csv.writer(self._csv_file)
+        self._csv.writerow([f"{name} [{unit}]" for name, unit in CSV_COLUMNS])
+        self._rows: list[tuple] = []
+        self._pack = struct.Struct(">Q").pack
+        self.closed = False
+
+    def tap(self, outgoing: bool, packet: bytes) -> None:
+        """Link tap: every MAVLink packet of both directions into the .tlog."""
+        self._tlog.write(self._pack(int(time.time() * 1e6)) + packet)
+
+    def row(self, values: tuple) -> None:
+        self._rows.append(values)
+        if len(self._rows) >= FLUSH_ROWS:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._rows:
+            self._csv.writerows(self._rows)
+            self._rows.clear()
+        self._csv_file.flush()
+        self._tlog.flush()
+
+    def close(self, run_info: dict) -> None:
+        if self.closed:
+            return
+        self.flush()
+        self._csv_file.close()
+        self._tlog.close()
+        (self.folder / "run.json").write_text(json.dumps(run_info, indent=2, default=str) + "\n")
+        self.closed = True

@@ -1,0 +1,257 @@
+"""The offboard controller loop (the I/O edge around a pure control law).
+
+Sequence: open the link, send our HEARTBEAT (component 191, onboard computer) and wait for the
+vehicle's (component 1) with a timeout; arm; switch to OFFBOARD; then for every new state pair
+(ATTITUDE_QUATERNION + LOCAL_POSITION_NED with one `time_boot_ms`) run one control cycle and answer
+with SET_ACTUATOR_CONTROL_TARGET stamped `time_usec = time_boot_ms * 1000`. A re-sent state (same
+stamp, after a lost datagram in lockstep) gets the cached command again: the control law never steps
+twice for one state. The control clock is the telemetry's time stamps, never the wall clock.
+
+Stale telemetry (no new state for `stale_s` wall seconds) is reported and the last command is held
+(the autopilot holds it too); after `lost_s` the node gives up (exit 3). At the end of the mission,
+on Ctrl-C or on any error, the vehicle is disarmed if it is on the ground, else switched to AUTO.LAND
+(the autopilot lands and disarms), and the logs are flushed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rctfc import __version__
+from rctfc.errors import FlightError, LinkError
+from rctfc.link import open_link
+from rctfc.node.flightlog import FlightLog, TrackingStats
+from rctfc.types import VehicleState
+
+COMP_ONBOARD_COMPUTER = 191
+MSG_ATTITUDE_QUATERNION = 31
+MSG_LOCAL_POSITION_NED = 32
+MAV_TYPE_ONBOARD_CONTROLLER = 18
+MAV_AUTOPILOT_INVALID = 8
+PX4_MAIN_OFFBOARD = 6
+PX4_AUTO_LAND = (4, 6)
+FRAME_LOCAL_NED = 1
+PROGRESS_PERIOD_S = 0.2  # mission time between progress callbacks
+
+
+@dataclass
+class NodeConfig:
+    link_url: str = "udpout:127.0.0.1:14540"
+    heartbeat_timeout_s: float = 10.0
+    command_timeout_s: float = 2.0
+    stale_s: float = 0.5
+    lost_s: float = 3.0
+    setpoint_rate_hz: float = 50.0  # POSITION_TARGET_LOCAL_NED stream, sim time
+    metrics_from_s: float = 0.0
+    log_dir: Path | None = None
+    run_info: dict = field(default_factory=dict)  # mission, scenario, controller... for run.json
+    progress: object | None = None  # callable(t_rel_s, duration_s, err_norm_m) or None
+
+
+class OffboardNode:
+    def __init__(self, cfg: NodeConfig, controller, trajectory, max_time_s: float | None = None) -> None:
+        self.cfg = cfg
+        self.duration_s = trajectory.duration_s if max_time_s is None else min(max_time_s, trajectory.duration_s)
+        self.controller = controller
+        self.trajectory = trajectory
+        self.link = None
+        self.target_system = 1
+        self.stats = TrackingStats(cfg.metrics_from_s)
+        self.log = FlightLog(cfg.log_dir) if cfg.log_dir is not None else None
+        self.events: list[str] = []
+        self.failsafes = 0
+        self.crash: str | None = None
+        self.armed = False
+        self.mode: tuple[int, int] = (0, 0)
+        self.landed: bool | None = None  # from EXTENDED_SYS_STATE; unknown until the first one
+        self.t_start_s: float | None = None
+        self.t_rel_s = 0.0
+        self.cycles = 0
+        self.resent = 0
+        self.outcome = "not started"
+
+    # --- connection ------------------------------------------------------------------------------
+    def connect(self) -> None:
+        self.link = open_link(self.cfg.link_url, 1, COMP_ONBOARD_COMPUTER)
+        if self.log is not None:
+            self.link.tap = self.log.tap
+        deadline = time.monotonic() + self.cfg.heartbeat_timeout_s
+        next_hb = 0.0
+        while time.monotonic() < deadline:
+            if time.monotonic() >= next_hb:
+                self._heartbeat()
+                next_hb = time.monotonic() + 0.5
+            for m in self.link.recv(0.1):
+                if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1 and m.autopilot != MAV_AUTOPILOT_INVALID:
+                    self.target_system = m.get_srcSystem()
+                    self._on_heartbeat(m)
+                    return
+        raise LinkError(f"no autopilot HEARTBEAT on {self.cfg.link_url} within {self.cfg.heartbeat_timeout_s:g} s "
+                        "(is the simulator running? start it with: rctfc sim)")
+
+    def _heartbeat(self) -> None:
+        self.link.send(self.link.mav.heartbeat_encode(MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, 0, 0, 4))
+
+    def command(self, cmd: int, *params: float, retries: int = 3) -> int:
+        """COMMAND_LONG with retries; returns the MAV_RESULT of the COMMAND_ACK."""
+        p = list(params) + [0.0] * (7 - len(params))
+        for confirmation in range(retries):
+            self.link.send(self.link.mav.command_long_encode(self.target_system, 1, cmd, confirmation, *p))
+            deadline = time.monotonic() + self.cfg.command_timeout_s / retries
+            while time.monotonic() < deadline:
+                for m in self.link.recv(0.05):
+                    self._on_other(m)
+                    if m.get_type() == "COMMAND_ACK" and m.command == cmd:
+                        return m.result
+        raise LinkError(f"no COMMAND_ACK for command {cmd} from system {self.target_system}")
+
+    def arm_and_offboard(self) -> None:
+        result = self.command(400, 1.0)
+        if result != 0:
+            raise FlightError(f"arming refused (MAV_RESULT {result}); see the vehicle's STATUSTEXT: "
+                              + "; ".join(self.events[-2:]))
+        result = self.command(176, 1.0, PX4_MAIN_OFFBOARD)
+        if result != 0:
+            raise FlightError(f"OFFBOARD mode refused (MAV_RESULT {result})")
+        self.armed, self.mode = True, (PX4_MAIN_OFFBOARD, 0)
+
+    # --- the control loop --------------------------------------------------------------------------
+    def run(self) -> None:
+        """Fly the trajectory to its end. Raises LinkError / FlightError on loss, failsafe or crash."""
+        link, ctrl, traj = self.link, self.controller, self.trajectory
+        mav = link.mav
+        tsys = self.target_system
+        duration = self.duration_s
+        sp_period_ms = 1000.0 / self.cfg.setpoint_rate_hz
+        next_sp_ms = 0.0
+        next_progress_s = 0.0
+        att = None
+        last_ms = -1
+        cached = None
+        last_fresh = time.monotonic()
+        next_hb = last_fresh + 1.0
+        stale_reported = False
+        log, stats, progress = self.log, self.stats, self.cfg.progress
+        while True:
+            msgs = link.recv(0.05)
+            for m in msgs:
+                mid = m.id
+                if mid == MSG_ATTITUDE_QUATERNION:
+                    att = m
+                elif mid == MSG_LOCAL_POSITION_NED:
+                    if att is None or att.time_boot_ms != m.time_boot_ms:
+                        continue
+                    t_ms = m.time_boot_ms
+                    if t_ms == last_ms and cached is not None:
+                        link.send(cached)  # the state was re-sent: answer with the same command
+                        self.resent += 1
+                        continue
+                    if t_ms < last_ms:
+                        continue
+                    last_ms = t_ms
+                    last_fresh = time.monotonic()
+                    stale_reported = False
+                    t_s = t_ms * 1e-3
+                    if self.t_start_s is None:
+                        self.t_start_s = t_s
+                    t_rel = t_s - self.t_start_s
+                    self.t_rel_s = t_rel
+                    if t_rel > duration:
+                        return
+                    ref = traj.sample(t_rel)
+                    state = VehicleState(t_s, (m.x, m.y, m.z), (m.vx, m.vy, m.vz),
+                                         (att.q1, att.q2, att.q3, att.q4),
+                                         (att.rollspeed, att.pitchspeed, att.yawspeed))
+                    out = ctrl.update(state, ref)
+                    c = out.rotor_cmd
+                    cached = mav.set_actuator_control_target_encode(t_ms * 1000, 0, tsys, 1,
+                                                                    (c[0], c[1], c[2], c[3], 0.0, 0.0, 0.0, 0.0))
+                    rp = ref.pos
+                    err = (m.x - rp[0], m.y - rp[1], m.z - rp[2])
+                    if t_ms >= next_sp_ms:
+                        next_sp_ms = t_ms + sp_period_ms
+                        rv, ra = ref.vel, ref.acc
+                        link.send(cached, mav.position_target_local_ned_encode(
+                            t_ms, FRAME_LOCAL_NED, 0, rp[0], rp[1], rp[2], rv[0], rv[1], rv[2],
+                            ra[0], ra[1], ra[2], ref.yaw, ref.yaw_rate))
+                        if progress is not None and t_rel >= next_progress_s:
+                            next_progress_s = t_rel + PROGRESS_PERIOD_S
+                            progress(t_rel, duration, math.sqrt(err[0] ** 2 + err[1] ** 2 + err[2] ** 2))
+                    else:
+                        link.send(cached)
+                    self.cycles += 1
+                    stats.add(t_rel, err, out.saturated)
+                    if log is not None:
+                        q, w, qr = state.quat, state.omega_frd_rad_s, out.quat_ref
+                        log.row((t_rel, *rp, *ref.vel, m.x, m.y, m.z, m.vx, m.vy, m.vz, *q, *w, *qr, *err,
+                                 out.thrust_n, *c, int(out.saturated)))
+                else:
+                    self._on_other(m)
+            now = time.monotonic()
+            if now >= next_hb:
+                self._heartbeat()
+                next_hb = now + 1.0
+            if self.crash:
+                raise FlightError(f"vehicle crashed: {self.crash}")
+            if self.failsafes:
+                raise FlightError(f"autopilot failsafe at t={self.t_rel_s:.3f} s: {self.events[-1]}")
+            if not self.armed:
+                raise FlightError(f"vehicle disarmed during the mission at t={self.t_rel_s:.3f} s")
+            if now - last_fresh > self.cfg.stale_s and not stale_reported:
+                stale_reported = True
+                self.events.append(f"stale telemetry at t={self.t_rel_s:.3f} s: holding the last command")
+            if now - last_fresh > self.cfg.lost_s:
+                raise LinkError(f"telemetry lost for {self.cfg.lost_s:g} s at t={self.t_rel_s:.3f} s")
+
+    def _on_other(self, m) -> None:
+        mtype = m.get_type()
+        if mtype == "HEARTBEAT":
+            if m.get_srcComponent() == 1 and m.get_srcSystem() == self.target_system:
+                self._on_heartbeat(m)
+        elif mtype == "STATUSTEXT":
+            text = m.text
+            self.events.append(text)
+            if text.startswith("Failsafe"):
+                self.failsafes += 1
+            elif text.startswith("Crash"):
+                self.crash = text
+        elif mtype == "EXTENDED_SYS_STATE":
+            self.landed = m.landed_state == 1
+
+    def _on_heartbeat(self, m) -> None:
+        self.armed = bool(m.base_mode & 128)
+        self.mode = ((m.custom_mode >> 16) & 0xFF, (m.custom_mode >> 24) & 0xFF)
+
+    # --- ending ------------------------------------------------------------------------------------------
+    def finish(self, outcome: str) -> dict:
+        """Leave the vehicle safe (disarm on the ground, else AUTO.LAND), flush logs, return the summary."""
+        self.outcome = outcome
+        if self.link is not None and self.armed:
+            try:
+                if self.landed:
+                    self.command(400, 0.0)
+                else:
+                    self.command(176, 1.0, *PX4_AUTO_LAND)
+            except LinkError:
+                self.events.append("could not reach the vehicle while leaving it safe")
+        summary = self.summary()
+        if self.log is not None:
+            self.log.close({**self.cfg.run_info, "rctfc_version": __version__, "summary": summary})
+        if self.link is not None:
+            self.link.close()
+        return summary
+
+    def summary(self) -> dict:
+        return {
+            "outcome": self.outcome,
+            "flown_s": self.t_rel_s,
+            "control_cycles": self.cycles,
+            "resent_states_answered": self.resent,
+            "tracking": self.stats.summary(),
+            "failsafes": self.failsafes,
+            "crash": self.crash,
+            "events": self.events[-20:],
+        }

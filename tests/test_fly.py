@@ -1,0 +1,98 @@
+"""End-to-end: `rctfc fly` starts the real simulator and controller processes over UDP loopback."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = dict(os.environ, PYTHONUNBUFFERED="1", NO_COLOR="1")
+
+
+def rctfc(*args: str, timeout: float = 180) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "rctfc", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=timeout, env=ENV)
+
+
+def only_folder(parent: Path) -> Path:
+    (folder,) = [p for p in parent.iterdir() if p.is_dir()]
+    return folder
+
+
+def test_fly_hover_writes_summary_and_complete_logs(tmp_path):
+    r = rctfc("fly", "mission/hover.yaml", "--duration", "4", "--log", str(tmp_path))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "outcome      flown (exit 0)" in r.stdout
+    assert "RMS error" in r.stdout and "saturation" in r.stdout and "failsafes    0" in r.stdout
+    folder = only_folder(tmp_path)
+    info = json.loads((folder / "run.json").read_text())
+    assert info["exit_code"] == 0 and info["controller"] == "rct" and info["scenario"] == "nominal"
+    assert info["versions"]["pymavlink"]
+    assert info["summary"]["control_cycles"] >= 3999
+    assert info["summary"]["tracking"]["rms_norm_m"] < 0.05
+    assert info["simulator"]["counters"]["steps"] >= 3999
+    with open(folder / "flight.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0][0] == "t_s [s]" and "err_z_m [m]" in rows[0]
+    assert len(rows) - 1 == info["summary"]["control_cycles"]
+    assert float(rows[-1][0]) == pytest.approx(4.0, abs=0.002)
+    # The .tlog parses with pymavlink and holds both directions.
+    log = mavutil.mavlink_connection(str(folder / "flight.tlog"), dialect="common")
+    kinds: dict[tuple[int, str], int] = {}
+    while (m := log.recv_match()) is not None:
+        key = (m.get_srcComponent(), m.get_type())
+        kinds[key] = kinds.get(key, 0) + 1
+    assert kinds[(1, "ATTITUDE_QUATERNION")] >= 4000  # from the vehicle
+    assert kinds[(191, "SET_ACTUATOR_CONTROL_TARGET")] >= 4000  # from the controller
+    assert kinds[(1, "COMMAND_ACK")] >= 2 and (1, "HEARTBEAT") in kinds
+
+
+def test_fly_max_rms_verdict_fails_with_exit_1(tmp_path):
+    r = rctfc("fly", "mission/hover.yaml", "--duration", "3", "--log", str(tmp_path), "--max-rms", "0.0000001")
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "verdict      fail" in r.stdout
+
+
+def test_fly_bad_mission_is_exit_2_and_starts_nothing(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("version: 1\nname: x\nsegments:\n  - type: warp\n")
+    r = rctfc("fly", str(bad), "--log", str(tmp_path / "runs"))
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "bad.yaml" in r.stderr
+    assert not (tmp_path / "runs").exists()
+
+
+def test_control_without_vehicle_is_exit_3():
+    r = rctfc("control", "--link", "udpout:127.0.0.1:9", "--mission", "mission/hover.yaml",
+              "--heartbeat-timeout", "1")
+    assert r.returncode == 3
+    assert "no autopilot HEARTBEAT" in r.stderr
+
+
+def test_interrupted_flight_leaves_flushed_logs_and_exit_130(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "rctfc", "fly", "mission/paper_sine.yaml", "--scenario", "paper",
+                             "--log", str(tmp_path)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=ENV)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if "t=" in line and "t=  0.00" not in line:
+            break
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out + err
+    folder = only_folder(tmp_path)
+    info = json.loads((folder / "run.json").read_text())
+    assert info["summary"]["outcome"] == "interrupted" and info["exit_code"] == 130
+    with open(folder / "flight.csv") as f:
+        n_rows = sum(1 for _ in f) - 1
+    assert n_rows == info["summary"]["control_cycles"] > 1000  # every cycle flushed
