@@ -57,13 +57,14 @@ def make_model(sysid: int | None = None, stale_s: float = 2.0, params: VehiclePa
 
 def collect(url: str, seconds: float, *, heartbeat: bool = True, timesync: bool = False,
             sysid: int | None = None, stale_s: float = 2.0, params: VehicleParams | None = None,
-            dialect: str = "common", on_open: Callable[[MavSource], None] | None = None) -> TelemetryModel:
+            dialect: str = "common", on_open: Callable[[MavSource, TelemetryModel], None] | None = None
+            ) -> TelemetryModel:
     """Attach to url for `seconds` and return the filled model (no display)."""
     source = MavSource(url, dialect=dialect)
     try:
-        if on_open is not None:
-            on_open(source)
         model = make_model(sysid, stale_s, params)
+        if on_open is not None:
+            on_open(source, model)
         run_loop(source, model, duration_s=seconds, heartbeat=heartbeat, timesync=timesync)
         return model
     finally:
@@ -74,11 +75,12 @@ def run_dashboard(url: str, stop_event: threading.Event | None = None, *, consol
                   seconds: float | None = None, redraw_hz: float = 5.0, heartbeat: bool = True,
                   timesync: bool = False, sysid: int | None = None, stale_s: float = 2.0,
                   params: VehicleParams | None = None, dialect: str = "common", plain_every_s: float = 5.0,
-                  on_open: Callable[[MavSource], None] | None = None) -> TelemetryModel:
+                  on_open: Callable[[MavSource, TelemetryModel], None] | None = None) -> TelemetryModel:
     """Show the live dashboard for url until stop_event is set, `seconds` have passed or Ctrl-C.
 
     On a terminal the display is redrawn in place (rich Live, redraw_hz); otherwise (a pipe, a log) a
-    plain snapshot is printed every plain_every_s and once at the end. Returns the final model.
+    plain snapshot is printed every plain_every_s and once at the end. on_open(source, model) is called
+    once the link is open (the model may be read from another thread). Returns the final model.
     """
     console = console or Console()
     source = MavSource(url, dialect=dialect)
@@ -86,7 +88,7 @@ def run_dashboard(url: str, stop_event: threading.Event | None = None, *, consol
     title = f"rctfc dash {url}"
     try:
         if on_open is not None:
-            on_open(source)
+            on_open(source, model)
         if console.is_terminal:
             with Live(render(model, title), console=console, auto_refresh=False, transient=False) as live:
                 run_loop(source, model, duration_s=seconds, stop_event=stop_event, heartbeat=heartbeat,

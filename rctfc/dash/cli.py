@@ -60,7 +60,7 @@ def _console(args: argparse.Namespace):  # noqa: ANN202 (rich Console)
     return Console(width=args.width) if args.width else Console()
 
 
-def _announce(source) -> None:  # noqa: ANN001
+def _announce(source, model) -> None:  # noqa: ANN001
     if source.url.rstrip().endswith(":0"):  # ephemeral port: say which one we got
         print(f"rctfc dash: listening on {source.local_address()}", file=sys.stderr, flush=True)
 
