@@ -1,0 +1,84 @@
+"""Mixer: the exact inverse of eq (5), from the inputs u1..u4 (rad^2/s^2) to rotor speeds squared.
+
+Eq (5), "+" layout (rotor 1 front, 2 left, 3 behind, 4 right):
+    u1 = w1^2 + w2^2 + w3^2 + w4^2,  u2 = w2^2 - w4^2,  u3 = w1^2 - w3^2,  u4 = w1^2 - w2^2 + w3^2 - w4^2
+so that f_T = k_fw u1 and tau = (l k_fw u2, l k_fw u3, k_fm k_fw u4) (eqs 3-4).
+Every w_i^2 is then clipped into [w_min^2, w_max^2] on its own (no priority between axes) and
+normalised to the actuator command c_i = w_i^2 / w_max^2. The mixer also returns the inputs that the
+clipped rotor speeds really produce (eq 5 forward), so the RCT filters can be fed the applied input.
+"""
+
+from __future__ import annotations
+
+from rctfc.vehicle import VehicleParams
+
+Rotor4 = tuple[float, float, float, float]
+
+
+def inputs_to_w2(u1: float, u2: float, u3: float, u4: float) -> Rotor4:
+    """Inverse of eq (5): rotor speeds squared (rad^2/s^2), unclipped."""
+    s13 = 0.25 * (u1 + u4)  # (w1^2 + w3^2) / 2
+    s24 = 0.25 * (u1 - u4)  # (w2^2 + w4^2) / 2
+    return (s13 + 0.5 * u3, s24 + 0.5 * u2, s13 - 0.5 * u3, s24 - 0.5 * u2)
+
+
+def w2_to_inputs(w2: Rotor4) -> Rotor4:
+    """Eq (5) forward: (u1, u2, u3, u4) from rotor speeds squared."""
+    a, b, c, d = w2
+    return (a + b + c + d, b - d, a - c, a - b + c - d)
+
+
+class Mixer:
+    """u1..u4 -> clipped w_i^2 -> commands c_i in [0, 1]. Nominal parameters only (rotor limits)."""
+
+    def __init__(self, nominal: VehicleParams) -> None:
+        self.set_limits(nominal.w_min_rad_s, nominal.w_max_rad_s)
+        self.reset()
+
+    def set_limits(self, w_min_rad_s: float, w_max_rad_s: float) -> None:
+        if not 0.0 <= w_min_rad_s < w_max_rad_s:
+            raise ValueError(f"rotor limits must satisfy 0 <= w_min < w_max, got {w_min_rad_s}, {w_max_rad_s}")
+        self._w2_min = w_min_rad_s * w_min_rad_s
+        self._w2_max = w_max_rad_s * w_max_rad_s
+        self._inv_w2_max = 1.0 / self._w2_max
+
+    def reset(self) -> None:
+        self.w2: Rotor4 = (0.0, 0.0, 0.0, 0.0)  # last clipped rotor speeds squared
+        self.applied: Rotor4 = (0.0, 0.0, 0.0, 0.0)  # inputs (u1..u4) the clipped w^2 produce
+        self.saturated = False  # last cycle clipped at least one rotor
+        self.saturation_count = 0  # cycles with clipping since reset()
+
+    def update(self, u1: float, u2: float, u3: float, u4: float) -> Rotor4:
+        """Commands c_i = w_i^2 / w_max^2 for the requested inputs; sets w2, applied, saturated."""
+        lo, hi = self._w2_min, self._w2_max
+        s13 = 0.25 * (u1 + u4)
+        s24 = 0.25 * (u1 - u4)
+        h2 = 0.5 * u2
+        h3 = 0.5 * u3
+        a, b, c, d = s13 + h3, s24 + h2, s13 - h3, s24 - h2
+        sat = False
+        if a < lo:
+            a, sat = lo, True
+        elif a > hi:
+            a, sat = hi, True
+        if b < lo:
+            b, sat = lo, True
+        elif b > hi:
+            b, sat = hi, True
+        if c < lo:
+            c, sat = lo, True
+        elif c > hi:
+            c, sat = hi, True
+        if d < lo:
+            d, sat = lo, True
+        elif d > hi:
+            d, sat = hi, True
+        self.w2 = (a, b, c, d)
+        self.saturated = sat
+        if sat:
+            self.saturation_count += 1
+            self.applied = (a + b + c + d, b - d, a - c, a - b + c - d)
+        else:
+            self.applied = (u1, u2, u3, u4)
+        k = self._inv_w2_max
+        return (a * k, b * k, c * k, d * k)

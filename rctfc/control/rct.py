@@ -1,0 +1,122 @@
+"""The paper's robust trajectory tracking controller (RCT), composed from its stages (Figure 2):
+
+    PositionControl (eqs 12-16, 25-27): u1, f_T first, then u_p1, u_p2
+ -> DesiredAttitude (zero-yaw q^r, tilt limit) and DesiredRate (w_b^r, w_b^r')
+ -> AttitudeControl (eqs 28-31): u2, u3, u4
+ -> Mixer (inverse of eq 5, clipping) -> rotor commands c_i
+ -> the applied (clipped) inputs go back to the RCT filters (anti-windup, see rct_filter.py).
+
+Only nominal VehicleParams are known. One update() per control period 1/rate_hz; the RCT filters are
+discretised exactly (ZOH) at that period, and the constructor refuses (or warns about) gains whose
+discretised loop would be unstable at this rate (stability.py). Options: RCTConfig (rct_config.py).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any
+
+from rctfc.control.attitude import AttitudeControl
+from rctfc.control.desired_attitude import DesiredAttitude, DesiredRate
+from rctfc.control.mixer import Mixer
+from rctfc.control.position import PositionControl
+from rctfc.control.rct_config import RCTConfig
+from rctfc.control.stability import ChannelIssue, check_channels
+from rctfc.errors import InputError
+from rctfc.types import ControlOutput, RefSample, VehicleState
+from rctfc.vehicle import VehicleParams
+
+
+class RCTController:
+    """update(state, ref) -> ControlOutput; reset(). See the module docstring and RCTConfig."""
+
+    name = "rct"
+
+    def __init__(
+        self, nominal: VehicleParams, rate_hz: float, config: RCTConfig | None = None, **options: Any
+    ) -> None:
+        cfg = RCTConfig.from_options(config, **options)
+        try:
+            rate = float(rate_hz)
+        except (TypeError, ValueError):
+            raise InputError(f"rct: rate_hz must be a number, got {rate_hz!r}") from None
+        if not (math.isfinite(rate) and rate > 0.0):
+            raise InputError(f"rct: rate_hz must be a finite number > 0 Hz, got {rate_hz!r}")
+        self.config = cfg
+        self.nominal = nominal
+        self.rate_hz = rate
+        pkp, pkd = cfg.position_gains()
+        akp, akd = cfg.attitude_gains()
+        self.stability_issues = self._check_stability(cfg, rate)
+        self.position = PositionControl(
+            nominal, rate, pkp, pkd, cfg.g_p, form=cfg.rct_form, rct_enabled=cfg.rct_enabled,
+            gravity_ff=cfg.gravity_ff, acc_ff=cfg.acc_ff, r33_floor=cfg.r33_floor, xy_model=cfg.xy_model,
+        )
+        self.desired = DesiredAttitude(math.radians(cfg.tilt_max_deg))
+        self.desired_rate = DesiredRate(cfg.ref_rate, rate, cfg.ref_rate_tau_s, nominal.g_m_s2)
+        self.attitude = AttitudeControl(
+            nominal, rate, akp, akd, cfg.g_tau, form=cfg.rct_form, rct_enabled=cfg.rct_enabled,
+            gyro_ff=cfg.gyro_ff,
+        )
+        self.mixer = Mixer(nominal)
+
+    @staticmethod
+    def _check_stability(cfg: RCTConfig, rate: float) -> list[ChannelIssue]:
+        pkp, pkd = cfg.position_gains()
+        akp, akd = cfg.attitude_gains()
+        chans = [(f"g_p[{a}]", cfg.g_p[i], pkp[i], pkd[i]) for i, a in enumerate("xyz")]
+        chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz")]
+        issues = check_channels(
+            chans, rate, cfg.stability_rho, cfg.stability_delay_steps, cfg.rct_form, cfg.rct_enabled
+        )
+        if issues:
+            lo, hi = cfg.stability_rho
+            msg = (
+                f"rct: discretised loop unstable at {rate:g} Hz (ZOH, form {cfg.rct_form}, true/nominal gain "
+                f"{lo:g}..{hi:g}, delay {cfg.stability_delay_steps}): "
+                + "; ".join(i.describe() for i in issues)
+                + " (option on_unstable=warn flies anyway)"
+            )
+            if cfg.on_unstable == "error":
+                raise InputError(msg)
+            warnings.warn(msg, RuntimeWarning, stacklevel=3)
+        return issues
+
+    # ---------------------------------------------------------------------------------- setters
+    def set_rct_enabled(self, enabled: bool) -> None:
+        """Robust compensators on/off (the paper's comparison); switching on starts them fresh."""
+        self.position.set_rct_enabled(enabled)
+        self.attitude.set_rct_enabled(enabled)
+
+    def reset(self) -> None:
+        self.position.reset()
+        self.desired.reset()
+        self.desired_rate.reset()
+        self.attitude.reset()
+        self.mixer.reset()
+
+    # ----------------------------------------------------------------------------------- update
+    def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
+        q = state.quat
+        pos = self.position
+        u1, f_t, up1, up2 = pos.update(state.pos_ned_m, state.vel_ned_m_s, q, ref)
+        des = self.desired
+        q_r = des.update(up1, up2)
+        w_r, w_r_dot = self.desired_rate.update(q_r, ref.acc, ref.jerk, ref.snap)
+        att = self.attitude
+        u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
+        mix = self.mixer
+        c = mix.update(u1, u2, u3, u4)
+        ua = mix.applied
+        pos.set_applied(ua[0], des.up1, des.up2)
+        att.set_applied(ua[1], ua[2], ua[3])
+        eq, va, vp = att.e_q, att.v, pos.v
+        extra = {
+            "e_q_x": eq[0], "e_q_y": eq[1], "e_q_z": eq[2],
+            "v_p_x": vp[0], "v_p_y": vp[1], "v_p_z": vp[2],
+            "v_a_x": va[0], "v_a_y": va[1], "v_a_z": va[2],
+            "f_t_n": f_t, "tilt_limited": 1.0 if des.limited else 0.0,
+            "sat_count": float(mix.saturation_count),
+        }
+        return ControlOutput(c, mix.saturated, f_t, q_r, extra)

@@ -1,0 +1,188 @@
+"""Options of the RCT controller: every decision where the paper is ambiguous (NOTES.md) is a field.
+
+Defaults = the paper scenario: section 4's numbers in the swapped reading, g_p = 50, g_tau = (500, 500, 100).
+`RCTConfig.from_options(**kw)` validates; `option_specs()` describes the fields for a CLI.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import MISSING, asdict, dataclass, field, fields, replace
+from typing import Any
+
+from rctfc.errors import InputError
+from rctfc.quat import Vec3
+
+GAIN_READINGS = ("swapped", "literal")
+RCT_FORMS = ("rate", "error")
+REF_RATE_MODES = ("zero", "filtered", "feedforward")
+XY_MODELS = ("reference", "measured")
+ON_UNSTABLE = ("error", "warn")
+
+
+def _f(default: Any, help_text: str, choices: tuple[str, ...] = ()) -> Any:
+    return field(default=default, metadata={"help": help_text, "choices": choices})
+
+
+@dataclass(frozen=True)
+class RCTConfig:
+    """All options of RCTController. Gains are named as printed in section 4 of the paper."""
+
+    gain_reading: str = _f(
+        "swapped",
+        "how to read section 4's k^p/k^d: 'swapped' (default) multiplies the position error by the printed "
+        "k^d and the rate error by k^p, giving (s+1)^2, (s+5)^2, (s+10)^2 loops; 'literal' as eqs 13/26/29 "
+        "are written (NOTES decision 1)",
+        GAIN_READINGS,
+    )
+    pos_kp: Vec3 = _f((2.0, 2.0, 10.0), "printed k^p_p1, k^p_p2, k^p_p3 (x, y, z)")
+    pos_kd: Vec3 = _f((1.0, 1.0, 25.0), "printed k^d_p1, k^d_p2, k^d_p3 (x, y, z)")
+    att_kp: Vec3 = _f((20.0, 20.0, 10.0), "printed k^p_tau (roll, pitch, yaw)")
+    att_kd: Vec3 = _f((100.0, 100.0, 25.0), "printed k^d_tau (roll, pitch, yaw)")
+    g_p: Vec3 = _f((50.0, 50.0, 50.0), "RCT filter bandwidths g_p1, g_p2, g_p3 (rad/s), eqs 15, 27")
+    g_tau: Vec3 = _f((500.0, 500.0, 100.0), "RCT filter bandwidths g_tau x, y, z (rad/s), eq 31")
+    rct_enabled: bool = _f(True, "robust compensators on (False: v = 0, the paper's 'without RCT')")
+    rct_form: str = _f(
+        "error",
+        "Delta estimate of the RCT filters: 'error' (default) = from the error and the applied input, eq 16 "
+        "with anti-windup, absorbs the motion of q^r; 'rate' = from the measured error rate and the applied "
+        "input, 25x less noise gain at g = 500 but needs ref_rate=filtered (or xy_model=measured) to fly",
+        RCT_FORMS,
+    )
+    gravity_ff: bool = _f(True, "feed nominal gravity forward in eq 13 (NOTES decision 3)")
+    acc_ff: bool = _f(False, "feed the reference acceleration forward in eqs 13, 26 (extension)")
+    gyro_ff: bool = _f(False, "feed the gyroscopic term J^-1 w x J w forward in eq 29 (extension)")
+    ref_rate: str = _f(
+        "zero",
+        "desired body rate w_b^r and its derivative: 'zero' (the RCT absorbs them), 'filtered' "
+        "(filtered derivative of q^r), 'feedforward' (from the reference jerk and snap)",
+        REF_RATE_MODES,
+    )
+    ref_rate_tau_s: float = _f(0.02, "time constant of the 'filtered' w_b^r derivative (s)")
+    xy_model: str = _f(
+        "reference",
+        "attitude in the nominal x/y model the RCT compares against: 'reference' (q^r: attitude lag "
+        "counts as Delta, as eq 16 implies) or 'measured' (q, as eq 25 is written)",
+        XY_MODELS,
+    )
+    tilt_max_deg: float = _f(35.0, "limit on the desired tilt from u_p1, u_p2 (deg); not in the paper")
+    r33_floor: float = _f(0.5, "floor on (1-2q1^2-2q2^2) in eq 13 (cos of 60 deg); not in the paper")
+    on_unstable: str = _f(
+        "error",
+        "if the discretised loop would be unstable at this rate: 'error' refuses (InputError), 'warn' "
+        "flies anyway with a warning",
+        ON_UNSTABLE,
+    )
+    stability_rho: tuple[float, float] = _f(
+        (0.5, 2.0), "range of true/nominal input-gain ratio the discrete stability check must cover"
+    )
+    stability_delay_steps: int = _f(0, "samples of transport delay assumed by the stability check")
+
+    # ------------------------------------------------------------------------------------ readings
+    def position_gains(self) -> tuple[Vec3, Vec3]:
+        """(k_p on the position error, k_d on the velocity error) per axis, after gain_reading."""
+        if self.gain_reading == "swapped":
+            return self.pos_kd, self.pos_kp
+        return self.pos_kp, self.pos_kd
+
+    def attitude_gains(self) -> tuple[Vec3, Vec3]:
+        """(K_p on e_q, K_d on e_w) per axis, after gain_reading."""
+        if self.gain_reading == "swapped":
+            return self.att_kd, self.att_kp
+        return self.att_kp, self.att_kd
+
+    # ---------------------------------------------------------------------------------- validation
+    @classmethod
+    def from_options(cls, base: RCTConfig | None = None, **options: Any) -> RCTConfig:
+        """base (default: defaults) with options replaced, validated (InputError on bad input)."""
+        names = [f.name for f in fields(cls)]
+        unknown = sorted(set(options) - set(names))
+        if unknown:
+            raise InputError(f"rct: unknown option {unknown[0]!r} (allowed: {', '.join(names)})")
+        cfg = replace(base or cls(), **{k: _coerce(k, v) for k, v in options.items()})
+        cfg.validate()
+        return cfg
+
+    def validate(self) -> None:
+        for f in fields(self):
+            choices = f.metadata.get("choices") or ()
+            v = getattr(self, f.name)
+            if choices and v not in choices:
+                raise InputError(f"rct: option {f.name} = {v!r} unknown (allowed: {', '.join(choices)})")
+        for name in ("pos_kp", "pos_kd", "att_kp", "att_kd", "g_p", "g_tau"):
+            v = getattr(self, name)
+            if len(v) != 3 or not all(math.isfinite(x) and x > 0.0 for x in v):
+                raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 3 finite numbers > 0)")
+        if not (math.isfinite(self.ref_rate_tau_s) and self.ref_rate_tau_s > 0.0):
+            raise InputError(f"rct: option ref_rate_tau_s = {self.ref_rate_tau_s!r} invalid (allowed: > 0 s)")
+        if not 0.0 < self.tilt_max_deg < 90.0:
+            raise InputError(f"rct: option tilt_max_deg = {self.tilt_max_deg!r} invalid (allowed: 0 < x < 90)")
+        if not 0.0 < self.r33_floor <= 1.0:
+            raise InputError(f"rct: option r33_floor = {self.r33_floor!r} invalid (allowed: 0 < x <= 1)")
+        lo, hi = self.stability_rho
+        if not 0.0 < lo <= hi:
+            raise InputError(f"rct: option stability_rho = {self.stability_rho!r} invalid (allowed: 0 < lo <= hi)")
+        if not 0 <= self.stability_delay_steps <= 10:
+            raise InputError(
+                f"rct: option stability_delay_steps = {self.stability_delay_steps!r} invalid (allowed: 0..10)"
+            )
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _coerce(name: str, value: Any) -> Any:
+    """Accept CLI-ish values: '500,500,100' or one number for 3-vectors, 'true'/'false' for bools."""
+    default = next(f.default for f in fields(RCTConfig) if f.name == name)
+    try:
+        if isinstance(default, bool):
+            if isinstance(value, str):
+                low = value.strip().lower()
+                if low not in ("true", "false", "1", "0", "yes", "no", "on", "off"):
+                    raise ValueError(value)
+                return low in ("true", "1", "yes", "on")
+            if not isinstance(value, bool | int):
+                raise ValueError(value)
+            return bool(value)
+        if isinstance(default, tuple):
+            items = value.split(",") if isinstance(value, str) else value
+            if isinstance(items, int | float):
+                items = [items]
+            vals = tuple(float(x) for x in items)
+            if len(vals) == 1 and len(default) == 3:
+                vals = vals * 3
+            if len(vals) != len(default):
+                raise ValueError(value)
+            return vals
+        if isinstance(default, int):
+            if isinstance(value, float) and not value.is_integer():
+                raise ValueError(value)
+            return int(value)
+        if isinstance(default, float):
+            if isinstance(value, bool):
+                raise ValueError(value)
+            return float(value)
+        return str(value)
+    except (TypeError, ValueError):
+        want = {bool: "true or false", tuple: f"{len(default) if isinstance(default, tuple) else 3} "
+                "comma-separated numbers", int: "an integer", float: "a number", str: "a string"}
+        kind = next(v for k, v in want.items() if isinstance(default, k))
+        raise InputError(f"rct: option {name} = {value!r} invalid (allowed: {kind})") from None
+
+
+@dataclass(frozen=True)
+class OptionSpec:
+    """One controller option for a CLI: name, default, help, allowed choices (empty: any value)."""
+
+    name: str
+    default: Any
+    help: str
+    choices: tuple[str, ...] = ()
+
+
+def option_specs() -> list[OptionSpec]:
+    out = []
+    for f in fields(RCTConfig):
+        default = f.default if f.default is not MISSING else None
+        out.append(OptionSpec(f.name, default, f.metadata.get("help", ""), f.metadata.get("choices", ())))
+    return out

@@ -1,0 +1,109 @@
+"""Robust compensator (RCT) of one channel: v = -Phi(p) Delta, Phi(p) = g^2 / (p + g)^2 (eqs 15, 27, 31).
+
+Every channel of the paper has the form  e'' = w + Delta  (eqs 12, 25, 28), where w is the acceleration
+the nominal model predicts for the input actually applied (e.g. -a_f3^N (1-2q1^2-2q2^2) u1 + g in the
+vertical channel) and Delta lumps everything else. Delta is not measured, but it is what remains of the
+measured error acceleration: Delta = e'' - w. Hence
+
+    v = -Phi (e'' - w) = Phi w - p Phi e'          (form "rate": from the measured error rate e')
+    v = -Phi (e'' - w) = Phi w - p^2 Phi e         (form "error": from the error e alone)
+
+Both are proper, need no differentiation, and reduce to eq (16) when the applied input is the one the
+law (13) requested: then w = -k_d e' - k_p e + v and v = -g^2 (p^2 + k_d p + k_p) / (p^2 + 2 g p) e.
+Feeding the applied (clipped) input instead of the requested one keeps the filter's integrator from
+winding up in saturation: a clipped input is seen as what it is, not as a disturbance.
+
+Realisation: two copies of the chain g/(p+g) -> g/(p+g), one driven by w and one by e' (or e):
+    Phi w = W2,   p Phi e' = g (R1 - R2),   p^2 Phi e = g^2 (e - 2 R1 + R2).
+Discretised exactly under a zero-order hold at the control period T (a = exp(-g T)):
+    X1+ = a X1 + (1 - a) x,   X2+ = g T a X1 + a X2 + (1 - a - g T a) x.
+Form "rate" has no direct feedthrough (v_k depends on inputs up to k-1); form "error" feeds e_k through
+with gain -g^2 (like eq 16, whose high-frequency gain is g^2). Form "error" is the default: it is the
+paper's eq (16), and in the attitude channel it absorbs the motion of q^r (e_q' differs from the
+measured e_w when w_b^r is unknown), which form "rate" does not. Form "rate" amplifies sensor noise
+g times less. Discrete-time limits of both forms: stability.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+FORMS = ("rate", "error")
+
+
+class RCTFilter:
+    """One channel's compensator. Per cycle: v = update(e, e_rate), then set_applied(w) once the
+    applied input is known. Units: e in the channel's unit (m or rad), e_rate per second, w per s^2."""
+
+    def __init__(self, g_rad_s: float, rate_hz: float, form: str = "error", enabled: bool = True) -> None:
+        if form not in FORMS:
+            raise ValueError(f"RCT filter form {form!r} unknown (allowed: {', '.join(FORMS)})")
+        if not (math.isfinite(rate_hz) and rate_hz > 0.0):
+            raise ValueError(f"rate_hz must be a finite number > 0, got {rate_hz!r}")
+        self._dt = 1.0 / rate_hz
+        self._rate_form = form == "rate"
+        self._enabled = bool(enabled)
+        self.set_bandwidth(g_rad_s)
+        self.reset()
+
+    # ------------------------------------------------------------------------------------ setters
+    def set_bandwidth(self, g_rad_s: float) -> None:
+        """Filter parameter g (rad/s) of Phi = g^2 / (p + g)^2; recomputes the ZOH coefficients."""
+        if not (math.isfinite(g_rad_s) and g_rad_s > 0.0):
+            raise ValueError(f"RCT bandwidth g must be a finite number > 0 rad/s, got {g_rad_s!r}")
+        self.g = float(g_rad_s)
+        gt = self.g * self._dt
+        a = math.exp(-gt)
+        self._a = a
+        self._b1 = 1.0 - a  # input to X1
+        self._c21 = gt * a  # X1 to X2
+        self._b2 = 1.0 - a - gt * a  # input to X2
+
+    def set_enabled(self, enabled: bool) -> None:
+        """RCT on/off (off: v = 0, the paper's comparison). Switching on starts from a fresh state."""
+        if enabled and not self._enabled:
+            self.reset()
+        self._enabled = bool(enabled)
+
+    @property
+    def enabled(self) -> bool:
+        return self._enabled
+
+    def reset(self) -> None:
+        self._w1 = self._w2 = 0.0  # chain on the applied model acceleration w
+        self._r1 = self._r2 = 0.0  # chain on e' (form rate) or e (form error)
+        self._x = 0.0  # last measurement fed to the second chain
+        self._w = 0.0  # last applied model acceleration
+        self._primed = False
+        self.v = 0.0  # last output
+
+    def set_applied(self, w: float) -> None:
+        """Nominal-model error acceleration for the input applied this cycle (held over the period)."""
+        self._w = w
+
+    # ------------------------------------------------------------------------------------- update
+    def update(self, e: float, e_rate: float) -> float:
+        """Advance one period (inputs of the previous cycle, zero-order hold) and return v_k."""
+        if not self._enabled:
+            return 0.0
+        x = e_rate if self._rate_form else e
+        a = self._a
+        if self._primed:
+            b1, c21, b2 = self._b1, self._c21, self._b2
+            w, xp, w1, r1 = self._w, self._x, self._w1, self._r1
+            self._w1 = a * w1 + b1 * w
+            self._w2 = c21 * w1 + a * self._w2 + b2 * w
+            self._r1 = a * r1 + b1 * xp
+            self._r2 = c21 * r1 + a * self._r2 + b2 * xp
+        else:
+            # start the measurement chain in steady state, so that v starts at 0 (no kick from e(0))
+            self._r1 = self._r2 = x
+            self._primed = True
+        self._x = x
+        g = self.g
+        if self._rate_form:
+            v = self._w2 - g * (self._r1 - self._r2)
+        else:
+            v = self._w2 - g * g * (x - 2.0 * self._r1 + self._r2)
+        self.v = v
+        return v
