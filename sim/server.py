@@ -319,6 +319,7 @@ class SimServer:
         return {
             "sim_time_s": self.t_s,
             "wall_time_s": wall,
+            "cpu_time_s": time.process_time(),
             "armed": self.autopilot.armed,
             "mode": self.autopilot.mode_name,
             "crash": self.autopilot.crash_reason,

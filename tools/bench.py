@@ -1,0 +1,162 @@
+"""rctfc benchmarks: each figure is the median of several runs (never asserted in tests).
+
+    python tools/bench.py [--repeats 5] [--json] [--quick]
+
+- plant_step_us: one Plant.step at 1 kHz, paper scenario (sinusoidal disturbances, free flight)
+- control_step_us: one control-law update (rct, pid, se3) on a paper-sine state
+- closed_loop_steps_s: in-process closed loop (plant + RCT + reference, no UDP)
+- lockstep_trivial_steps_s: `python -m sim` process in lockstep over UDP loopback against a trivial
+  controller (constant hover command) in this process
+- lockstep_rct_steps_s / rtf: `python -m sim --scenario paper` + `python -m rctfc control` (two
+  processes) flying mission/paper_sine.yaml at 1 kHz; real-time factor = sim time / wall time
+- peak_rss_mb: peak resident memory of this process and of the child processes
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from rctfc.control import make_controller  # noqa: E402
+from rctfc.link import open_link  # noqa: E402
+from rctfc.mission import load_mission  # noqa: E402
+from rctfc.types import VehicleState  # noqa: E402
+from sim.scenario import load_scenario  # noqa: E402
+
+ENV = dict(os.environ, PYTHONUNBUFFERED="1")
+
+
+def median_of(fn, repeats: int) -> tuple[float, list[float]]:
+    runs = [fn() for _ in range(repeats)]
+    return statistics.median(runs), runs
+
+
+def plant_step_us(n: int = 20_000) -> float:
+    sc = load_scenario("paper")
+    plant = sc.make_plant()
+    c = sc.true.hover_w_rad_s ** 2 / sc.true.w2_max
+    plant.command_rotors((c, c, c, c))
+    step = plant.step
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step(1e-3)
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def control_step_us(name: str, n: int = 20_000) -> float:
+    sc = load_scenario("paper")
+    ctrl = make_controller(name, sc.nominal, 1000.0)
+    traj = load_mission(ROOT / "mission" / "paper_sine.yaml").trajectory
+    refs = [traj.sample(6.0 + 1e-3 * k) for k in range(100)]
+    state = VehicleState(6.0, (0.3, 0.2, 0.1), (0.5, 0.4, -0.2), (0.999, 0.02, -0.03, 0.001), (0.05, -0.02, 0.01))
+    upd = ctrl.update
+    t0 = time.perf_counter()
+    for k in range(n):
+        upd(state, refs[k % 100])
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def closed_loop_steps_s(duration_s: float) -> float:
+    from rctfc.closed_loop import run_closed_loop
+
+    sc = load_scenario("paper")
+    ctrl = make_controller("rct", sc.nominal, sc.control_rate_hz)
+    traj = load_mission(ROOT / "mission" / "paper_sine.yaml").trajectory
+    t0 = time.perf_counter()
+    run_closed_loop(sc, ctrl, traj, duration_s)
+    return duration_s * sc.control_rate_hz / (time.perf_counter() - t0)
+
+
+def _start_sim(*args: str) -> tuple[subprocess.Popen, str]:
+    proc = subprocess.Popen([sys.executable, "-m", "sim", "--link", "udpin:127.0.0.1:0", *args], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=ENV)
+    m = re.search(r"controller-connect=(\S+)", proc.stdout.readline())
+    assert m, "simulator did not start"
+    return proc, m.group(1)
+
+
+def lockstep_trivial_steps_s(steps: int) -> float:
+    """The sim process against a constant hover command answered from this process."""
+    proc, url = _start_sim("--scenario", "nominal")
+    link = open_link(url, 1, 191)
+    try:
+        link.send(link.mav.heartbeat_encode(18, 8, 0, 0, 4))
+        c = (0.4,) * 4 + (0.0,) * 4
+        n, t0 = 0, 0.0
+        while n < steps:
+            for m in link.recv(1.0):
+                if m.id == 32:  # LOCAL_POSITION_NED
+                    if n == 0:
+                        t0 = time.perf_counter()
+                    link.send(link.mav.set_actuator_control_target_encode(m.time_boot_ms * 1000, 0, 1, 1, c))
+                    n += 1
+        return (n - 1) / (time.perf_counter() - t0)
+    finally:
+        link.close()
+        proc.terminate()
+        proc.wait()
+
+
+def lockstep_rct(duration_s: float) -> tuple[float, float]:
+    """Two processes: sim (paper scenario) + rctfc control (RCT) on the paper sine. (steps/s, RTF)."""
+    proc, url = _start_sim("--scenario", "paper")
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "rctfc", "control", "--link", url, "--mission",
+                            "mission/paper_sine.yaml", "--scenario", "paper", "--duration", str(duration_s),
+                            "--log", tmp], cwd=ROOT, check=True, capture_output=True, env=ENV)
+            wall = time.perf_counter() - t0
+            cycles = json.loads((Path(tmp) / "run.json").read_text())["summary"]["control_cycles"]
+    finally:
+        proc.terminate()
+        proc.wait()
+    # Wall time includes process start-up and the arming handshake (about 0.3-0.5 s).
+    return cycles / wall, duration_s / wall
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--quick", action="store_true", help="fewer steps (a smoke run)")
+    ap.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    a = ap.parse_args()
+    r = a.repeats
+    q = a.quick
+    res: dict[str, object] = {}
+    res["plant_step_us"], _ = median_of(lambda: plant_step_us(5000 if q else 20_000), r)
+    for name in ("rct", "pid", "se3"):
+        res[f"control_step_us_{name}"], _ = median_of(lambda name=name: control_step_us(name, 5000 if q else 20_000), r)
+    res["closed_loop_steps_s"], _ = median_of(lambda: closed_loop_steps_s(2.0 if q else 10.0), r)
+    res["lockstep_trivial_steps_s"], runs = median_of(lambda: lockstep_trivial_steps_s(3000 if q else 20_000), r)
+    res["lockstep_trivial_runs"] = [round(x) for x in runs]
+    rct = [lockstep_rct(5.0 if q else 30.0) for _ in range(r)]
+    res["lockstep_rct_steps_s"] = statistics.median(x[0] for x in rct)
+    res["lockstep_rct_rtf"] = statistics.median(x[1] for x in rct)
+    res["lockstep_rct_runs"] = [round(x[0]) for x in rct]
+    res["peak_rss_mb_self"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    res["peak_rss_mb_children"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    res["machine"] = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    if a.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    for k, v in res.items():
+        print(f"{k:28s} {v:.1f}" if isinstance(v, float) else f"{k:28s} {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
