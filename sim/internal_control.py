@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+from rctfc.control.mixer import Mixer
 from rctfc.quat import Quat, Vec3, rotmat
 from rctfc.vehicle import VehicleParams
 
@@ -15,24 +16,12 @@ MAX_TILT_RAD = math.radians(20.0)
 MAX_HOLD_SPEED_M_S = 1.0
 
 
-def mix_to_commands(params: VehicleParams, thrust_n: float, tau_frd: Vec3) -> tuple[float, float, float, float]:
-    """Exact inverse of eqs (3)-(5): thrust and body torques to rotor commands c_i = w_i^2 / w_max^2."""
-    k = params.k_fw_n_s2
-    u1 = thrust_n / k
-    u2 = tau_frd[0] / (params.arm_length_m * k)
-    u3 = tau_frd[1] / (params.arm_length_m * k)
-    u4 = tau_frd[2] / (params.k_fm_m * k)
-    s13, s24 = 0.5 * (u1 + u4), 0.5 * (u1 - u4)
-    w2 = (0.5 * (s13 + u3), 0.5 * (s24 + u2), 0.5 * (s13 - u3), 0.5 * (s24 - u2))
-    lo, hi = params.w2_min, params.w2_max
-    return tuple(min(max(x, lo), hi) / hi for x in w2)  # type: ignore[return-value]
-
-
 class HoldLandController:
     """Velocity setpoint (from a hold position or a descent rate) to rotor commands."""
 
     def __init__(self, params: VehicleParams) -> None:
         self.params = params
+        self.mixer = Mixer(params)
         self.k_pos = 0.8  # 1/s, position error to velocity setpoint
         self.k_vel = 1.5  # 1/s, velocity error to acceleration
         self.k_att = 16.0  # 1/s^2, attitude error to angular acceleration
@@ -76,4 +65,6 @@ class HoldLandController:
             p.jy_kg_m2 * (self.k_att * ey - self.k_rate * omega[1]),
             p.jz_kg_m2 * (-self.k_rate * omega[2]),
         )
-        return mix_to_commands(p, thrust, tau)
+        k = p.k_fw_n_s2
+        lk = p.arm_length_m * k
+        return self.mixer.update(thrust / k, tau[0] / lk, tau[1] / lk, tau[2] / (p.k_fm_m * k))  # eqs (3)-(5)

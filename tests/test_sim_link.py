@@ -271,3 +271,21 @@ def test_bad_scenario_is_a_one_line_error():
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1
     assert "no_such_scenario" in r.stderr
+
+
+def test_failsafe_landing_touches_down_softly_and_disarms(sim_factory, tmp_path):
+    report = tmp_path / "report.json"
+    sim = sim_factory("--link-timeout", "0.2", "--report", str(report))
+    conn = peer(sim.connect_url)
+    arm_offboard(conn)
+    t = 0
+    for _ in range(500):  # climb for 0.5 s, then go silent
+        t = step(conn, t, c=0.42)
+    assert after(conn, -1).z < -0.2
+    txt = recv_until(conn, lambda m: m.get_type() == "STATUSTEXT" and "Failsafe" in m.text)
+    assert "landing" in txt.text
+    recv_until(conn, lambda m: m.get_type() == "STATUSTEXT" and "Disarmed (landed)" in m.text, timeout_s=20)
+    assert sim.stop() == 0
+    rep = json.loads(report.read_text())
+    assert rep["crash"] is None and rep["failsafes"] == 1
+    assert abs(rep["position_ned_m"][2]) < 1e-6  # on the ground
