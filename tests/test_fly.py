@@ -96,3 +96,17 @@ def test_interrupted_flight_leaves_flushed_logs_and_exit_130(tmp_path):
     with open(folder / "flight.csv") as f:
         n_rows = sum(1 for _ in f) - 1
     assert n_rows == info["summary"]["control_cycles"] > 1000  # every cycle flushed
+
+
+SHIPPED = sorted(p.name for p in (ROOT / "mission").iterdir() if p.suffix in (".yaml", ".plan", ".waypoints"))
+
+
+@pytest.mark.parametrize("mission", SHIPPED)
+def test_fly_every_shipped_mission_short_variant(tmp_path, mission):
+    r = rctfc("fly", f"mission/{mission}", "--duration", "2.5", "--log", str(tmp_path))
+    assert r.returncode == 0, r.stdout + r.stderr
+    info = json.loads((only_folder(tmp_path) / "run.json").read_text())
+    assert info["summary"]["outcome"] == "flown"
+    assert info["summary"]["flown_s"] == pytest.approx(2.5, abs=0.002)
+    assert info["summary"]["tracking"]["rms_norm_m"] < 0.2, info["summary"]["tracking"]
+    assert info["simulator"]["crash"] is None and info["simulator"]["failsafes"] == 0
