@@ -151,6 +151,30 @@ def test_rotor_bars_and_saturation_flags():
     assert "saturated 100.0 % of 1" in out
 
 
+def test_zero_rotors_while_disarmed_are_not_counted_as_saturation():
+    model = TelemetryModel()
+    v = DemoVehicle()
+    idle = mavlink.MAVLink_actuator_control_target_message(0, 0, [0.0] * 8)
+    deliver(model, v, [v.heartbeat(armed=False), idle], 1.0)
+    assert model.rotors.flags == ("ZERO",) * 4 and model.rotors.samples == 0
+    deliver(model, v, [v.heartbeat(armed=True), idle], 2.0)
+    assert model.rotors.samples == 1 and model.rotors.saturated_samples == 1
+
+
+def test_frozen_sequence_numbers_are_reported_not_counted_as_loss():
+    model = TelemetryModel()
+    v = DemoVehicle()
+    msgs = []
+    for k in range(30):
+        msgs += v.state(k / 50)
+    wire = b"".join(v.pack(m, seq=0) for m in [v.heartbeat(), *msgs])  # a sender that never counts
+    for msg in decode_packets(wire):
+        model.handle(msg, 1.0)
+    assert model.total_loss() == (0, 0)
+    out = text_of(model, width=100)
+    assert "vehicle 1/1: seq does not increment: loss unknown" in out and "seq frozen" in out
+
+
 def test_rates_per_message_type():
     model = TelemetryModel()
     v = DemoVehicle()

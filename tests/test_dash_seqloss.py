@@ -89,3 +89,11 @@ def test_model_counts_loss_per_sender_from_real_packets():
     assert counts(sa) == (8, 2, 1, 1, 0)
     assert counts(sb) == (3, 0, 0, 0, 0)
     assert model.total_loss() == (2, 11)
+
+
+def test_sender_that_never_increments_is_flagged_frozen():
+    t = feed([0] * 40)
+    assert t.frozen and t.received == 1 and t.lost == 0
+    t.update(1)
+    assert not t.frozen
+    assert not feed([3, 3, 4, 4, 5, 5]).frozen  # duplicated link, counting sender

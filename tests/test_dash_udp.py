@@ -219,3 +219,24 @@ def test_tcp_to_a_closed_port_is_a_link_error():
     s.close()
     with pytest.raises(LinkError, match="cannot open"):
         MavSource(f"tcp:127.0.0.1:{port}")
+
+
+def test_background_dashboard_for_rctfc_fly():
+    from rctfc.dash.cli import start_background_dashboard
+
+    out = io.StringIO()
+    stop, url = start_background_dashboard(console=Console(file=out, width=100))
+    assert url.startswith("udpout:127.0.0.1:")
+    port = int(url.rpartition(":")[2])
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    v = DemoVehicle()
+    for k in range(10):
+        sock.sendto(b"".join(v.pack(m) for m in [v.heartbeat(), *v.state(k / 50)]), ("127.0.0.1", port))
+    end = time.monotonic() + WAIT_S
+    while stop.model.counts.get("ACTUATOR_CONTROL_TARGET", 0) < 10 and time.monotonic() < end:
+        time.sleep(0.02)
+    stop.set()  # returns after the dashboard's last frame
+    sock.close()
+    assert not stop.thread.is_alive()
+    assert f"rctfc dash udpin:127.0.0.1:{port}" in out.getvalue()
+    assert "mode OFFBOARD" in out.getvalue() and stop.model.counts["LOCAL_POSITION_NED"] == 10

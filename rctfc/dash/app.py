@@ -85,7 +85,8 @@ def run_dashboard(url: str, stop_event: threading.Event | None = None, *, consol
     console = console or Console()
     source = MavSource(url, dialect=dialect)
     model = make_model(sysid, stale_s, params)
-    title = f"rctfc dash {url}"
+    shown = url[:-1] + source.local_address().rpartition(":")[2] if url.endswith(":0") else url
+    title = f"rctfc dash {shown}"
     try:
         if on_open is not None:
             on_open(source, model)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import threading
 
 from rctfc.errors import InputError, LinkError
 
@@ -84,3 +85,49 @@ def run(args: argparse.Namespace) -> int:
                   heartbeat=not args.no_heartbeat, timesync=args.timesync, sysid=args.sysid,
                   stale_s=args.stale, dialect=args.dialect, plain_every_s=args.plain_every, on_open=_announce)
     return 0
+
+
+class DashboardStop(threading.Event):
+    """Stops a background dashboard: set() also waits (a few seconds at most) for its last frame."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.thread: threading.Thread | None = None
+        self.model = None  # the dashboard's TelemetryModel once it runs
+
+    def set(self) -> None:
+        super().set()
+        t = self.thread
+        if t is not None and t is not threading.current_thread() and t.is_alive():
+            t.join(5.0)
+
+
+def start_background_dashboard(console=None, **options) -> tuple[DashboardStop, str]:  # noqa: ANN001
+    """Show the live dashboard in a thread, listening on an ephemeral UDP port of 127.0.0.1.
+
+    Returns (stop, url): give `url` (udpout:127.0.0.1:PORT) to the MAVLink sender (e.g. `rctfc sim
+    --gcs URL`); `stop.set()` ends the dashboard. options go to rctfc.dash.app.run_dashboard."""
+    from rctfc.dash.app import run_dashboard
+
+    stop = DashboardStop()
+    ready = threading.Event()
+    info: dict = {}
+
+    def on_open(source, model) -> None:  # noqa: ANN001
+        info["address"] = source.local_address()
+        stop.model = model
+        ready.set()
+
+    def target() -> None:
+        try:
+            run_dashboard("udpin:127.0.0.1:0", stop, console=console, on_open=on_open, **options)
+        except BaseException as e:  # reported to the caller if it happens before the link is open
+            info["error"] = e
+            ready.set()
+
+    stop.thread = threading.Thread(target=target, name="rctfc-dash")
+    stop.thread.start()
+    if not ready.wait(10.0) or "error" in info:
+        super(DashboardStop, stop).set()
+        raise info.get("error") or LinkError("the dashboard did not start within 10 s")
+    return stop, f"udpout:{info['address']}"

@@ -175,7 +175,7 @@ class Rotors:
     flags: tuple[str, ...] = ()  # per rotor: "" | "MAX" | "MIN" (w_min floor) | "ZERO"
     rx_s: float | None = None
     source: str = ""
-    samples: int = 0
+    samples: int = 0  # while armed (or before any HEARTBEAT)
     saturated_samples: int = 0  # samples with at least one rotor saturated
     rotor_sat: list[int] = field(default_factory=lambda: [0, 0, 0, 0])
 
@@ -268,7 +268,7 @@ class TelemetryModel:
             arr = self._arrivals[mtype] = deque()
             self._first_seen[mtype] = now_s
         arr.append(now_s)
-        if arr[0] < now_s - self.rate_window_s:
+        if arr[0] <= now_s - self.rate_window_s:
             self._trim(arr, now_s)
         if mtype.startswith("UNKNOWN_"):
             link.unknown += 1
@@ -339,12 +339,8 @@ class TelemetryModel:
         now = self.now_s
         for mtype, arr in self._arrivals.items():
             self._trim(arr, now)
-            n = len(arr)
-            span = arr[-1] - arr[0] if n >= 2 else 0.0
-            if span > 0 and now - arr[-1] <= 2.0 * span / (n - 1):
-                out[mtype] = (n - 1) / span  # still arriving: from the mean interval
-            else:  # stopped (or a single burst): decays to 0 as the window empties
-                out[mtype] = n / max(now - self._first_seen[mtype], self.rate_window_s) if n else 0.0
+            elapsed = min(self.rate_window_s, max(now - self._first_seen[mtype], 0.5))
+            out[mtype] = len(arr) / elapsed
         return out
 
     def realtime_factor(self) -> float | None:
@@ -355,9 +351,13 @@ class TelemetryModel:
         return (s[-1][1] - s[0][1]) / (s[-1][0] - s[0][0])
 
     def total_loss(self) -> tuple[int, int]:
-        """(lost, received) over all senders."""
-        lost = sum(s.seq.lost for s in self.streams.values())
-        return lost, sum(s.seq.received for s in self.streams.values())
+        """(lost, received) over all senders whose sequence numbers count."""
+        streams = [s for s in self.streams.values() if not s.seq.frozen]
+        return sum(s.seq.lost for s in streams), sum(s.seq.received for s in streams)
+
+    def vehicle_stream(self) -> StreamInfo | None:
+        v = self.vehicle
+        return self.streams.get((v.sysid, v.compid)) if v.sysid is not None else None
 
     def error_history(self) -> list[float | None]:
         """Max error norm per history bin (oldest first), None for bins without data."""
@@ -371,7 +371,7 @@ class TelemetryModel:
     # ---- internals ---------------------------------------------------------------------------------
     def _trim(self, arr: deque, now_s: float) -> None:
         t0 = now_s - self.rate_window_s
-        while arr and arr[0] < t0:
+        while arr and arr[0] <= t0:
             arr.popleft()
 
     def _stream(self, sysid: int, compid: int) -> StreamInfo:
@@ -543,6 +543,8 @@ class TelemetryModel:
         flags = tuple("MAX" if x >= 1.0 - m else "ZERO" if x <= m else "MIN" if x <= floor + m else ""
                       for x in c)
         ro.controls, ro.flags, ro.rx_s, ro.source = c, flags, now_s, mtype
+        if self.vehicle.heartbeat_rx_s is not None and not self.vehicle.armed:
+            return  # disarmed rotors at 0 are not saturation: statistics count armed samples only
         ro.samples += 1
         if any(flags):
             ro.saturated_samples += 1

@@ -11,6 +11,8 @@ the distance d = (seq - last) mod 256:
   - MISSING: a late (reordered) packet: it is taken off the lost count (never counted twice);
   - RECEIVED: a duplicate (not counted as received, not as loss);
   - not known: a packet sent just before the first one we saw: counted received and late.
+- A sender that never increments its number (every packet a duplicate of the last, 16 in a row) is
+  flagged `frozen`: its loss cannot be measured.
 - Sender restart: FOUR duplicates in a row whose numbers follow each other (n, n+1, n+2, n+3) mean the
   sender started counting again; the tracker resynchronises there (counted in `restarts`, those four
   packets count as received).
@@ -28,13 +30,14 @@ from __future__ import annotations
 UNKNOWN, RECEIVED, MISSING = 0, 1, 2
 AHEAD_MAX = 128  # d in 1..128 is a forward jump, d in 129..255 is behind the newest packet
 RESTART_RUN = 4  # consecutive in-order duplicates that mean "the sender restarted its counter"
+FROZEN_RUN = 16  # packets in a row with one number: the sender does not count
 
 
 class SeqTracker:
     """Loss, reordering and duplicate counts for one sender. Plain ints, O(1) per in-order packet."""
 
     __slots__ = ("last", "received", "lost", "late", "duplicates", "restarts", "_state", "_dup_run",
-                 "_dup_prev")
+                 "_dup_prev", "_same_run")
 
     def __init__(self) -> None:
         self.last = -1  # newest sequence number seen, -1 before the first packet
@@ -46,6 +49,12 @@ class SeqTracker:
         self._state = bytearray(256)  # RECEIVED / MISSING for the 128 numbers up to `last`
         self._dup_run = 0
         self._dup_prev = -1
+        self._same_run = 0  # packets in a row with the same number as the newest one
+
+    @property
+    def frozen(self) -> bool:
+        """The sender does not increment its sequence number (loss cannot be measured)."""
+        return self._same_run >= FROZEN_RUN
 
     def loss_ratio(self) -> float:
         total = self.received + self.lost
@@ -61,6 +70,7 @@ class SeqTracker:
             self.received += 1
             return "new"
         d = (seq - self.last) & 0xFF
+        self._same_run = self._same_run + 1 if d == 0 else 0
         if 0 < d <= AHEAD_MAX:
             last = self.last
             for k in range(1, d):  # skipped numbers

@@ -271,21 +271,29 @@ def link_panel(m: TelemetryModel) -> Panel:
     lost, received = m.total_loss()
     ratio = 100.0 * lost / (lost + received) if lost + received else 0.0
     parts.append(Text(f"rx {lk.messages} msgs ({sum(rates.values()):.0f}/s), {lk.bytes} bytes, "
-                      f"{lk.datagrams} datagrams   loss {lost} ({ratio:.2f} %)",
-                      style="red" if lost else ""))
+                      f"{lk.datagrams} datagrams", style=""))
+    vs = m.vehicle_stream()
+    loss = Text(f"loss {lost} of {lost + received} ({ratio:.2f} %) all senders", style="red" if lost else "")
+    if vs is not None:
+        loss.append(f"; vehicle {vs.sysid}/{vs.compid}: ")
+        if vs.seq.frozen:
+            loss.append("seq does not increment: loss unknown", style="bold yellow")
+        else:
+            loss.append(f"{vs.seq.lost} ({100.0 * vs.seq.loss_ratio():.2f} %)", style="red" if vs.seq.lost else "")
+    parts.append(loss)
     bad = (f"bad: crc {lk.bad_crc} garbage {lk.bad_prefix} truncated {lk.truncated} other {lk.bad_other} "
            f"({lk.bad_datagrams} datagrams)  unknown {lk.unknown}")
     anybad = lk.bad_crc or lk.bad_prefix or lk.truncated or lk.bad_other
     parts.append(Text(bad, style="yellow" if anybad else ""))
     if lk.link_errors:
         parts.append(Text(f"link errors {lk.link_errors}: {lk.last_error}", style="red"))
-    senders = _table("sender", "type", "rx", "lost", "loss %", "late", "dup", "restarts")
+    senders = _table("sender", "type", "msgs", "rx", "lost", "loss %", "late", "dup", "restarts")
     for (sysid, compid), s in sorted(m.streams.items()):
         sq = s.seq
         _row(senders, f"{sysid}/{compid}", MAV_TYPES.get(s.mav_type, "?") if s.mav_type is not None else "?",
-                        str(sq.received), str(sq.lost), f"{100.0 * sq.loss_ratio():.2f}", str(sq.late),
-                        str(sq.duplicates), str(sq.restarts),
-                        style="dim" if m.is_stale(s.last_rx_s) else ("red" if sq.lost else ""))
+             str(s.messages), str(sq.received), str(sq.lost),
+             "seq frozen" if sq.frozen else f"{100.0 * sq.loss_ratio():.2f}", str(sq.late), str(sq.duplicates),
+             str(sq.restarts), style="dim" if m.is_stale(s.last_rx_s) else ("red" if sq.lost else ""))
     parts.append(senders)
     rt = _table("message", "rate /s", "count")
     for mtype in sorted(rates):
