@@ -120,6 +120,23 @@ class Progress:
 
 
 def run(args: argparse.Namespace) -> int:
+    return fly_flight(args)[0]
+
+
+def flight_args(mission: str, **overrides) -> argparse.Namespace:
+    """The options of `rctfc fly MISSION` as a Namespace (for callers such as `rctfc compare`)."""
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    args = p.parse_args([mission])
+    for k, v in overrides.items():
+        if not hasattr(args, k):
+            raise KeyError(k)
+        setattr(args, k, v)
+    return args
+
+
+def fly_flight(args: argparse.Namespace, show_summary: bool = True) -> tuple[int, Path]:
+    """Fly one mission; returns (exit code, log folder)."""
     from rctfc.mission import load_mission
 
     mission = load_mission(args.mission)  # bad input fails here, before anything starts
@@ -150,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
         sim_report = _stop_sim(sim_proc, folder)
         if dash_stop is not None:
             dash_stop.set()
-    return _finish(args, folder, code, scenario, sim_report)
+    return _finish(args, folder, code, scenario, sim_report, show_summary), folder
 
 
 def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, title: str) -> int:
@@ -215,7 +232,7 @@ def _start_dash():
     return start_background_dashboard()
 
 
-def _finish(args, folder: Path, code: int, scenario: str, sim_report: dict | None) -> int:
+def _finish(args, folder: Path, code: int, scenario: str, sim_report: dict | None, show: bool) -> int:
     run_path = folder / "run.json"
     info = json.loads(run_path.read_text()) if run_path.exists() else {}
     summary = info.get("summary")
@@ -237,7 +254,8 @@ def _finish(args, folder: Path, code: int, scenario: str, sim_report: dict | Non
         "versions": {"rctfc": __version__, "python": sys.version.split()[0], **_dep_versions()},
     })
     run_path.write_text(json.dumps(info, indent=2, default=str) + "\n")
-    _print_summary(folder, info, code)
+    if show:
+        _print_summary(folder, info, code)
     return code
 
 

@@ -1,0 +1,127 @@
+"""`rctfc compare`: the paper's comparison flown through the real simulator and controller processes.
+
+Flies the paper scenario (mission/paper_sine.yaml, scenario `paper`, lockstep) with RCT on, RCT off,
+the cascaded PID and the SE(3) baseline, and writes a results folder: results.json, results.md (RMS
+and max position error per axis for t >= 5 s, attitude error, peak rotor command, saturation time),
+the four flight logs under runs/, and the figures of `rctfc plot` overlaying the four flights.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from rctfc.errors import InputError
+
+RUNS: tuple[tuple[str, str, bool], ...] = (
+    ("RCT on", "rct", False),
+    ("RCT off", "rct", True),
+    ("PID", "pid", False),
+    ("SE(3)", "se3", False),
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mission", default="mission/paper_sine.yaml", help="mission (default %(default)s)")
+    p.add_argument("--scenario", default="paper", help="scenario (default %(default)s)")
+    p.add_argument("--out", default=None, help="results folder (default results/compare-STAMP)")
+    p.add_argument("--metrics-from", type=float, default=5.0, help="metrics window start, s (default 5)")
+    p.add_argument("--duration", type=float, default=None, help="fly only the first S seconds")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+
+
+def flight_metrics(folder: Path, t_from_s: float) -> dict:
+    """Metrics of one flight from its flight.csv (t >= t_from_s)."""
+    path = folder / "flight.csv"
+    with open(path) as f:
+        header = [h.split(" [")[0] for h in f.readline().strip().split(",")]
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    col = {name: data[:, i] for i, name in enumerate(header)}
+    t = col["t_s"]
+    w = t >= t_from_s
+    if not w.any():
+        raise InputError(f"{path}: no samples at t >= {t_from_s:g} s (flight too short)")
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    out: dict = {"samples": int(w.sum())}
+    for axis in "xyz":
+        e = col[f"err_{axis}_m"][w]
+        out[f"rms_{axis}_m"] = float(np.sqrt(np.mean(e * e)))
+        out[f"max_{axis}_m"] = float(np.max(np.abs(e)))
+    out["rms_norm_m"] = math.sqrt(sum(out[f"rms_{a}_m"] ** 2 for a in "xyz"))
+    q = np.stack([col[k][w] for k in ("qw", "qx", "qy", "qz")], axis=1)
+    qr = np.stack([col[k][w] for k in ("qr_w", "qr_x", "qr_y", "qr_z")], axis=1)
+    ang = np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(q * qr, axis=1)), 0.0, 1.0)))
+    out["att_err_rms_deg"] = float(np.sqrt(np.mean(ang * ang)))
+    out["att_err_max_deg"] = float(np.max(ang))
+    c = np.stack([col[f"c{i}"] for i in range(1, 5)], axis=1)
+    out["peak_rotor_cmd"] = float(np.max(c))
+    out["saturation_s"] = float(np.sum(col["saturated"] > 0.5) * dt)
+    return out
+
+
+def markdown_table(results: list[dict], t_from_s: float) -> str:
+    lines = [
+        "| controller | RMS x [m] | RMS y [m] | RMS z [m] | max x [m] | max y [m] | max z [m] | "
+        "att. err RMS [deg] | peak rotor cmd | saturation [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        m = r["metrics"]
+        if m is None:
+            lines.append(f"| {r['label']} | failed: {r['outcome']} |" + " |" * 8)
+            continue
+        lines.append(
+            f"| {r['label']} | {m['rms_x_m']:.4f} | {m['rms_y_m']:.4f} | {m['rms_z_m']:.4f} | {m['max_x_m']:.4f} | "
+            f"{m['max_y_m']:.4f} | {m['max_z_m']:.4f} | {m['att_err_rms_deg']:.3f} | {m['peak_rotor_cmd']:.3f} | "
+            f"{m['saturation_s']:.3f} |")
+    lines.append("")
+    lines.append(f"Errors over t >= {t_from_s:g} s; saturation time over the whole flight.")
+    return "\n".join(lines) + "\n"
+
+
+def run(args: argparse.Namespace) -> int:
+    from rctfc.fly import flight_args, fly_flight
+
+    out = Path(args.out or f"results/compare-{datetime.now().strftime('%Y%m%d-%H%M%S')}")
+    out.mkdir(parents=True, exist_ok=True)
+    results = []
+    worst = 0
+    for label, controller, no_rct in RUNS:
+        print(f"rctfc compare: flying {label} ...", flush=True)
+        fargs = flight_args(args.mission, scenario=args.scenario, controller=controller, no_rct=no_rct,
+                            log=str(out / "runs"), no_color=True, metrics_from=args.metrics_from,
+                            duration=args.duration)
+        code, folder = fly_flight(fargs, show_summary=False)
+        info = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}
+        outcome = (info.get("summary") or {}).get("outcome", f"exit {code}")
+        metrics = flight_metrics(folder, args.metrics_from) if code in (0, 4) and (folder / "flight.csv").exists() \
+            else None
+        results.append({"label": label, "controller": controller, "rct": not no_rct, "exit_code": code,
+                        "outcome": outcome, "log": str(folder), "metrics": metrics})
+        worst = max(worst, code)
+        if metrics:
+            print(f"  {label:8s} RMS x/y/z {metrics['rms_x_m']:.4f}/{metrics['rms_y_m']:.4f}/"
+                  f"{metrics['rms_z_m']:.4f} m, attitude {metrics['att_err_rms_deg']:.3f} deg ({outcome})")
+        else:
+            print(f"  {label:8s} {outcome}")
+    table = markdown_table(results, args.metrics_from)
+    (out / "results.md").write_text(f"# Paper comparison: {args.mission}, scenario {args.scenario}\n\n" + table)
+    (out / "results.json").write_text(json.dumps({"mission": args.mission, "scenario": args.scenario,
+                                                  "metrics_from_s": args.metrics_from, "runs": results},
+                                                 indent=2) + "\n")
+    if not args.no_plots:
+        try:
+            from rctfc.plot import plot_logs
+
+            figs = plot_logs([Path(r["log"]) for r in results if r["metrics"]], out)
+            print(f"rctfc compare: {len(figs)} figures")
+        except ImportError as e:
+            print(f"rctfc compare: no figures ({e}); install the plot extra: pip install 'rctfc[plot]'")
+    print(table)
+    print(f"rctfc compare: results in {out}")
+    return 0 if worst in (0, 4) else worst
