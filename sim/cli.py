@@ -73,10 +73,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         server.run()
     finally:
+        rep = server.report()  # the state as the run left it, before close() disarms
         server.close()
         for s, h in old.items():
             signal.signal(s, h)
-        rep = server.report()
         c = rep["counters"]
         print(f"rctfc sim: stopped at t={rep['sim_time_s']:.3f} s after {c['steps']} steps in "
               f"{rep['wall_time_s']:.2f} s wall; resends={c['resends']} stale={c['stale_commands']} "

@@ -38,3 +38,50 @@ def test_baselines_fly_the_same_mission_in_the_same_harness(sim_factory, tmp_pat
     tr = fly(sim_factory, tmp_path, "--controller", controller)
     assert tr["samples"] > 6000
     assert tr["rms_norm_m"] < 0.5, tr
+
+
+def start_control(sim, tmp_path, *args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--link", sim.connect_url, "--mission",
+                             "mission/hover.yaml", "--log", str(tmp_path / "log"), "--progress", *args],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_progress(proc: subprocess.Popen, t_min_s: float) -> None:
+    for line in proc.stdout:
+        if line.startswith("PROGRESS") and float(line.split()[1]) >= t_min_s:
+            return
+    raise AssertionError("controller ended before reaching t_min_s")
+
+
+def test_stale_then_lost_telemetry_is_detected_and_exit_3(sim_factory, tmp_path):
+    import signal
+
+    sim = sim_factory()
+    proc = start_control(sim, tmp_path, "--stale-timeout", "0.3", "--lost-timeout", "1.5")
+    wait_progress(proc, 2.0)
+    sim.proc.send_signal(signal.SIGSTOP)  # the vehicle goes silent mid-flight
+    try:
+        out, err = proc.communicate(timeout=30)
+    finally:
+        sim.proc.send_signal(signal.SIGCONT)
+    assert proc.returncode == 3, out + err
+    assert "telemetry lost" in err
+    summary = json.loads((tmp_path / "log" / "run.json").read_text())["summary"]
+    assert any(e.startswith("stale telemetry") for e in summary["events"])
+
+
+def test_ctrl_c_leaves_the_vehicle_safe_and_exits_130(sim_factory, tmp_path):
+    import signal
+
+    report = tmp_path / "sim.json"
+    sim = sim_factory("--report", str(report))
+    proc = start_control(sim, tmp_path)
+    wait_progress(proc, 3.0)  # in the air (takeoff to 1 m)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, out + err
+    info = json.loads((tmp_path / "log" / "run.json").read_text())
+    assert info["summary"]["outcome"] == "interrupted"
+    sim.stop()
+    rep = json.loads(report.read_text())
+    assert rep["mode"] == "AUTO.LAND"  # switched from OFFBOARD by the controller on its way out

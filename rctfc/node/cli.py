@@ -35,6 +35,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "suggestion, else nominal); the true plant is never read")
     p.add_argument("--log", default=None, metavar="DIR", help="write flight.tlog, flight.csv and run.json here")
     p.add_argument("--heartbeat-timeout", type=float, default=10.0, help="seconds to wait for the vehicle")
+    p.add_argument("--stale-timeout", type=float, default=0.5,
+                   help="no new state this long (wall s): report stale telemetry, hold the last command")
+    p.add_argument("--lost-timeout", type=float, default=3.0,
+                   help="no new state this long (wall s): give up, leave the vehicle safe, exit 3")
     p.add_argument("--progress", action="store_true",
                    help="print machine-readable 'PROGRESS t_s duration_s error_m' lines (used by rctfc fly)")
     add_controller_arguments(p)
@@ -84,7 +88,11 @@ def run(args: argparse.Namespace) -> int:
     from rctfc.node.offboard import NodeConfig
 
     mission, _, controller, metrics_from, info = build(args)
+    if not 0 < args.stale_timeout < args.lost_timeout:
+        raise InputError("--stale-timeout and --lost-timeout: need 0 < stale < lost, got "
+                         f"{args.stale_timeout:g} and {args.lost_timeout:g}")
     cfg = NodeConfig(link_url=args.link, heartbeat_timeout_s=args.heartbeat_timeout, metrics_from_s=metrics_from,
+                     stale_s=args.stale_timeout, lost_s=args.lost_timeout,
                      log_dir=Path(args.log) if args.log else None, run_info={**info, "link": args.link},
                      progress=_print_progress if args.progress else None)
     return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration)
