@@ -325,7 +325,8 @@ def _initial(r: _Reader, item: tuple[Node, Node] | None, ground: GroundConfig) -
 # ---------------------------------------------------------------------------------- node reading
 def _got(node: Node) -> str:
     if isinstance(node, ScalarNode):
-        return repr(node.value)
+        text = repr(node.value)
+        return text if len(text) <= 60 else text[:57] + "...'"
     return "a list" if isinstance(node, SequenceNode) else "a mapping"
 
 
