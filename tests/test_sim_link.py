@@ -8,6 +8,7 @@ import signal
 import socket
 import time
 
+import pytest
 from conftest import recv_until
 from pymavlink import mavutil
 
@@ -289,3 +290,24 @@ def test_failsafe_landing_touches_down_softly_and_disarms(sim_factory, tmp_path)
     rep = json.loads(report.read_text())
     assert rep["crash"] is None and rep["failsafes"] == 1
     assert abs(rep["position_ned_m"][2]) < 1e-6  # on the ground
+
+
+def test_realtime_holds_late_commands_and_counts_them(sim_factory, tmp_path):
+    report = tmp_path / "report.json"
+    sim = sim_factory("--realtime", "--report", str(report))
+    conn = peer(sim.connect_url)
+    arm_offboard(conn)
+    start = time.monotonic()
+    n = 0
+    while time.monotonic() - start < 1.0:  # answer only every 10th state: the rest are held
+        s = next_state(conn)
+        n += 1
+        if n % 10 == 0:
+            actuate(conn, s.time_boot_ms, c=0.42)
+    climbing = next_state(conn)
+    assert sim.stop() == 0
+    rep = json.loads(report.read_text())
+    assert climbing.z < -0.05 and climbing.vz < -0.2  # the held command kept lifting the vehicle
+    steps = rep["counters"]["steps"]
+    assert 0.8 * steps < rep["counters"]["late"] < steps
+    assert rep["sim_time_s"] == pytest.approx(rep["wall_time_s"], rel=0.2)  # paced by the wall clock
