@@ -1,0 +1,145 @@
+"""What the studies share: the compared controllers, one in-process flight -> metrics, verdicts.
+
+A flight is `rctfc.closed_loop.run_closed_loop` (same plant and controller code as the lockstep MAVLink
+processes, no UDP). A run *fails* when the controller refuses its gains, raises, the plant crashes
+(tilt past the scenario's limit), a value turns non-finite, or the position error norm exceeds
+DIVERGED_M after the metrics start: failures are counted and reported, never dropped.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rctfc.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER_MISSION = ROOT / "mission" / "paper_sine.yaml"
+METRICS_FROM_S = 5.0  # NOTES.md, the paper scenario: metrics over t >= 5 s
+DIVERGED_M = 5.0  # position error norm (m) beyond which a flight counts as diverged (reference: 1 m sines)
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A compared controller: registry name, options for make_controller, legend label."""
+
+    key: str
+    name: str
+    options: dict[str, Any] = field(default_factory=dict)
+    label: str = ""
+
+
+CONTROLLER_SPECS: dict[str, ControllerSpec] = {
+    "rct": ControllerSpec("rct", "rct", {}, "RCT"),
+    "rct_off": ControllerSpec("rct_off", "rct", {"rct_enabled": False}, "RCT off"),
+    "pid": ControllerSpec("pid", "pid", {}, "PID"),
+    "se3": ControllerSpec("se3", "se3", {}, "SE(3)"),
+}
+
+
+def controller_spec(key: str) -> ControllerSpec:
+    if key not in CONTROLLER_SPECS:
+        raise InputError(f"controller {key!r} unknown (allowed: {', '.join(CONTROLLER_SPECS)})")
+    return CONTROLLER_SPECS[key]
+
+
+def check_available(keys: tuple[str, ...], nominal: Any, rate_hz: float) -> None:
+    """Raise InputError now (in the parent) if a controller cannot be built, rather than in every worker."""
+    from rctfc.control import make_controller
+
+    for key in keys:
+        spec = controller_spec(key)
+        make_controller(spec.name, nominal, rate_hz, **spec.options)
+
+
+def load_trajectory(mission: str | Path):  # noqa: ANN201
+    from rctfc.mission import load_mission
+
+    return load_mission(mission).trajectory
+
+
+def attitude_error_rad(quat: np.ndarray, quat_ref: np.ndarray) -> np.ndarray:
+    """Rotation angle between q and q^r (rad), rows [w, x, y, z]: 2 acos |q . q^r|."""
+    dot = np.abs(np.sum(quat * quat_ref, axis=1))
+    return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+
+
+def fly(
+    scenario: Any, name: str, options: dict[str, Any], trajectory: Any, duration_s: float,
+    *, rate_hz: int | None = None, t_from_s: float = METRICS_FROM_S, seed: int | None = None,
+) -> dict[str, Any]:
+    """One in-process flight -> JSON-ready metrics (SI units; angles in degrees where named _deg)."""
+    from rctfc.closed_loop import run_closed_loop
+    from rctfc.control import make_controller
+
+    rate = int(rate_hz or scenario.control_rate_hz)
+    out: dict[str, Any] = {"failed": False, "status": "ok", "reason": None, "warning": None}
+    start = time.perf_counter()
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            ctrl = make_controller(name, scenario.nominal, rate, **options)
+        if caught:
+            out["warning"] = str(caught[0].message)
+        res = run_closed_loop(scenario, ctrl, trajectory, duration_s, t_from_s=t_from_s, control_rate_hz=rate,
+                              seed=seed)
+    except InputError as e:
+        return {**out, "failed": True, "status": "refused", "reason": str(e), "wall_s": time.perf_counter() - start}
+    except (ArithmeticError, ValueError) as e:
+        return {**out, "failed": True, "status": "error", "reason": f"{type(e).__name__}: {e}",
+                "wall_s": time.perf_counter() - start}
+    out["wall_s"] = time.perf_counter() - start
+    out["flown_s"] = float(res.t[-1] + 1.0 / rate) if len(res.t) else 0.0
+    sel = res.t >= t_from_s - 1e-9
+    err = res.pos[sel] - res.ref_pos[sel]
+    err_norm = np.sqrt(np.sum(err**2, axis=1)) if len(err) else np.array([math.nan])
+    att = np.degrees(attitude_error_rad(res.quat[sel], res.quat_ref[sel])) if len(err) else np.array([math.nan])
+    out.update(
+        rms_m=[float(x) for x in res.rms_m],
+        max_m=[float(x) for x in res.max_m],
+        rms_norm_m=float(math.sqrt(sum(x * x for x in res.rms_m))),
+        max_norm_m=float(np.max(err_norm)),
+        att_err_rms_deg=float(np.sqrt(np.mean(att**2))),
+        att_err_max_deg=float(np.max(att)),
+        peak_rotor_cmd=float(np.max(res.rotor_cmd)) if len(res.rotor_cmd) else math.nan,
+        saturation_s=float(np.count_nonzero(res.saturated)) / rate,
+        crashed=res.crashed,
+        crash_t_s=res.crash_t_s,
+    )
+    if res.crashed:
+        out.update(failed=True, status="crashed", reason=f"{res.crashed} at t={res.crash_t_s:.3f} s")
+    elif not (math.isfinite(out["rms_norm_m"]) and math.isfinite(out["max_norm_m"])):
+        out.update(failed=True, status="diverged", reason="non-finite state or no samples after metrics start")
+    elif out["max_norm_m"] > DIVERGED_M:
+        reason = f"position error {out['max_norm_m']:.3g} m > {DIVERGED_M:g} m"
+        out.update(failed=True, status="diverged", reason=reason)
+    return out
+
+
+def finite_or_none(x: float) -> float | None:
+    """JSON has no inf/nan: failed statistics are written as null."""
+    return float(x) if x is not None and math.isfinite(x) else None
+
+
+def jsonable(obj: Any) -> Any:
+    """A copy with every non-finite float replaced by None (JSON has no inf or nan)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [jsonable(v) for v in obj]
+    return obj
+
+
+def fmt(x: float | None, digits: int = 4) -> str:
+    """Markdown cell: a number, or 'fail' for a statistic that includes failed runs."""
+    if x is None or not math.isfinite(x):
+        return "fail"
+    return f"{x:.{digits}f}"

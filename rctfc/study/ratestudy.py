@@ -1,0 +1,169 @@
+"""Control rate vs RCT gains on the paper scenario: does the paper's g_tau survive 500 and 250 Hz?
+
+For each control rate (physics stays at the scenario's 1 kHz, the command held over each control period)
+the paper scenario is flown with:
+  - "paper g_tau": section 4's gains, g_tau = (500, 500, 100), forced to fly (on_unstable=warn);
+  - "recommended g_tau": every g_tau axis the controller's discrete stability check (stability.py)
+    flags as unstable at that rate replaced by the g it recommends (the others kept);
+  - "RCT off": the same PD loops without compensators, as the floor to compare with.
+Each row records what the linear check predicted (the controller's stability issues) and what the full
+nonlinear loop did (RMS / max error, crash or divergence): a row *fails* as in study/common.py.
+
+    result = run_rate_study()              # rates 1000, 500, 250 Hz
+    write_outputs(result, "docs/results")  # ratestudy.json, ratestudy.md, ratestudy.png
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+from rctfc.errors import InputError
+from rctfc.study.common import METRICS_FROM_S, PAPER_MISSION, fly, fmt, jsonable, load_trajectory
+from rctfc.study.figures import rate_study_figure
+
+RATES_HZ = (1000, 500, 250)
+VARIANTS = ("paper g_tau", "recommended g_tau", "RCT off")
+
+
+def stability_issues(nominal: Any, rate_hz: int, **options: Any) -> list[Any]:
+    """The controller's own verdict at this rate: its list of ChannelIssue (empty = predicted stable)."""
+    from rctfc.control import make_controller
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ctrl = make_controller("rct", nominal, rate_hz, on_unstable="warn", **options)
+    return list(getattr(ctrl, "stability_issues", []))
+
+
+def recommended_g_tau(nominal: Any, rate_hz: int, g_tau: tuple[float, float, float]) -> tuple[float, ...]:
+    """g_tau with each axis the check flags replaced by the controller's recommended g (rad/s)."""
+    out = list(g_tau)
+    for issue in stability_issues(nominal, rate_hz, g_tau=g_tau):
+        for i, a in enumerate("xyz"):
+            if issue.channel == f"g_tau[{a}]":
+                out[i] = float(issue.recommended_g)
+    return tuple(out)
+
+
+def plan(nominal: Any, rates: tuple[int, ...] = RATES_HZ) -> list[dict[str, Any]]:
+    """The rows to fly: rate, variant, controller options, the predicted issues."""
+    from rctfc.control import RCTConfig
+
+    paper = tuple(RCTConfig().g_tau)
+    rows = []
+    for rate in rates:
+        rec = recommended_g_tau(nominal, rate, paper)
+        for variant, opts in (
+            ("paper g_tau", {"g_tau": paper, "on_unstable": "warn"}),
+            ("recommended g_tau", {"g_tau": rec}),
+            ("RCT off", {"rct_enabled": False, "on_unstable": "warn"}),
+        ):
+            issues = stability_issues(nominal, rate, **{k: v for k, v in opts.items() if k != "on_unstable"})
+            rows.append({
+                "rate_hz": rate, "variant": variant, "options": opts,
+                "g_tau": list(opts.get("g_tau", paper)),
+                "predicted_stable": not issues,
+                "predicted_issues": [i.describe() for i in issues],
+            })
+    return rows
+
+
+def _job(args: tuple[int, dict[str, Any], str, str, float]) -> tuple[int, dict[str, Any]]:
+    index, row, scenario, mission, duration_s = args
+    from sim.scenario import load_scenario
+
+    res = fly(load_scenario(scenario), "rct", row["options"], load_trajectory(mission), duration_s,
+              rate_hz=row["rate_hz"])
+    return index, res
+
+
+def run_rate_study(
+    rates: tuple[int, ...] = RATES_HZ, duration_s: float | None = None, processes: int | None = None,
+    scenario: str = "paper", mission: str | Path = PAPER_MISSION,
+) -> dict[str, Any]:
+    """Fly every (rate, variant) row on the in-process closed loop, in a Pool (default: all cores)."""
+    from sim.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    for r in rates:
+        if r <= 0 or sc.physics_rate_hz % r:
+            raise InputError(f"rate study: {r} Hz does not divide the physics rate {sc.physics_rate_hz} Hz "
+                             "(allowed: its divisors)")
+    traj = load_trajectory(mission)
+    dur = float(traj.duration_s if duration_s is None else duration_s)
+    if dur <= METRICS_FROM_S:
+        raise InputError(f"rate study: duration {dur:g} s (allowed: > {METRICS_FROM_S:g} s, the metrics start)")
+    rows = plan(sc.nominal, tuple(rates))
+    jobs = [(i, row, scenario, str(mission), dur) for i, row in enumerate(rows)]
+    procs = max(1, int(processes or os.cpu_count() or 1))
+    start = time.perf_counter()
+    if procs == 1:
+        done = [_job(j) for j in jobs]
+    else:
+        with multiprocessing.get_context("fork").Pool(procs) as pool:
+            done = list(pool.imap_unordered(_job, jobs, chunksize=1))
+    wall = time.perf_counter() - start
+    for i, res in done:
+        rows[i].update(res)
+    return {
+        "config": {"scenario": scenario, "mission": os.path.relpath(mission), "duration_s": dur,
+                   "metrics_from_s": METRICS_FROM_S, "rates_hz": list(rates),
+                   "physics_rate_hz": sc.physics_rate_hz, "processes": procs},
+        "timing": {"wall_s": wall, "flights": len(rows)},
+        "rows": rows,
+    }
+
+
+def markdown(result: dict[str, Any]) -> str:
+    c = result["config"]
+    lines = [
+        "# RCT vs control rate",
+        "",
+        f"Scenario `{c['scenario']}` (true plant 1.4x, the paper's disturbances), mission `{c['mission']}`, "
+        f"{c['duration_s']:g} s, physics {c['physics_rate_hz']} Hz, command held over each control period "
+        f"(no extra delay), metrics over t >= {c['metrics_from_s']:g} s. 'predicted' is the controller's discrete "
+        "stability check (true/nominal input gain 0.5..2); 'flown' is the full nonlinear loop.",
+        "",
+        "| rate [Hz] | variant | g_tau [rad/s] | predicted | flown | RMS x / y / z [m] | RMS norm [m] "
+        "| max error [m] | attitude error RMS [deg] | peak rotor cmd | saturation [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in result["rows"]:
+        g = ", ".join(f"{x:.0f}" for x in r["g_tau"]) if r["variant"] != "RCT off" else "(off)"
+        pred = "stable" if r["predicted_stable"] else "unstable"
+        flown = "ok" if not r["failed"] else r["status"]
+        if "rms_m" in r and not r["failed"]:
+            cells = (" / ".join(fmt(x) for x in r["rms_m"]), fmt(r["rms_norm_m"]), fmt(r["max_norm_m"]),
+                     fmt(r["att_err_rms_deg"], 3), fmt(r["peak_rotor_cmd"], 3), fmt(r["saturation_s"], 2))
+        else:
+            cells = ("fail", "fail", "fail", "fail", "-", "-")
+        lines.append(f"| {r['rate_hz']} | {r['variant']} | {g} | {pred} | {flown} | " + " | ".join(cells) + " |")
+    notes = [r for r in result["rows"] if r["failed"] or r["predicted_issues"]]
+    if notes:
+        lines += ["", "Details:", ""]
+        for r in notes:
+            what = f"{r['status']}: {r['reason']}" if r["failed"] else "flew"
+            pred = "; ".join(r["predicted_issues"]) or "predicted stable"
+            lines.append(f"- {r['rate_hz']} Hz, {r['variant']}: {what} (check: {pred})")
+    t = result["timing"]
+    lines += ["", f"Wall time {t['wall_s']:.1f} s for {t['flights']} flights on {c['processes']} processes.", ""]
+    return "\n".join(lines)
+
+
+def write_outputs(result: dict[str, Any], out_dir: str | Path, stem: str = "ratestudy") -> list[Path]:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{stem}.json", out / f"{stem}.md"]
+    paths[0].write_text(json.dumps(jsonable(result), indent=1, allow_nan=False) + "\n")
+    paths[1].write_text(markdown(result))
+    try:
+        paths.append(rate_study_figure(result, out / f"{stem}.png"))
+    except InputError:  # matplotlib missing: tables only
+        pass
+    return paths

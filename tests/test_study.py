@@ -1,0 +1,141 @@
+"""Studies on the in-process closed loop: the paper's claim, a short Monte Carlo, the rate study."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from rctfc.errors import InputError
+from rctfc.study.common import PAPER_MISSION, fly, load_trajectory
+from rctfc.study.montecarlo import FACTOR_HI, FACTOR_LO, RAMP_S, draw, perturbed_scenario, run_monte_carlo, summarize
+from rctfc.study.montecarlo import write_outputs as write_mc
+from rctfc.study.ratestudy import run_rate_study
+from rctfc.study.ratestudy import write_outputs as write_rs
+from sim.scenario import UNCERTAIN_PARAMS, load_scenario
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def test_paper_claim_rct_on_beats_rct_off_by_a_wide_margin() -> None:
+    """Paper section 4: with 40% larger parameters and the sine disturbances, the RCT's additive inputs
+    improve tracking 'especially in the longitudinal and latitudinal position channel'. Measured here on
+    8 s (metrics from 5 s): about 39x in x and y, 75x in z; asserted with a wide margin (> 10x, > 5x)."""
+    sc = load_scenario("paper")
+    traj = load_trajectory(PAPER_MISSION)
+    on = fly(sc, "rct", {}, traj, 8.0)
+    off = fly(sc, "rct", {"rct_enabled": False}, traj, 8.0)
+    assert not on["failed"] and not off["failed"], (on["reason"], off["reason"])
+    for i in (0, 1):
+        assert off["rms_m"][i] / on["rms_m"][i] > 10.0, (on["rms_m"], off["rms_m"])
+    assert off["rms_m"][2] / on["rms_m"][2] > 5.0
+    assert on["max_norm_m"] < 0.1  # centimetre tracking of a 1 m, 1 rad/s sine with RCT on
+
+
+@pytest.fixture(scope="module")
+def short_mc() -> dict:
+    return run_monte_carlo(n=3, seed=7, controllers=("rct", "rct_off"), duration_s=6.0, processes=2)
+
+
+def test_monte_carlo_structure(short_mc: dict) -> None:
+    r = short_mc
+    assert set(r["summary"]) == {"rct", "rct_off"}
+    for key, runs in r["runs"].items():
+        assert [x["run"] for x in runs] == [0, 1, 2]
+        for x in runs:
+            assert x["failed"] is False and x["status"] == "ok"
+            assert len(x["rms_m"]) == 3 and all(v > 0.0 and math.isfinite(v) for v in x["rms_m"])
+            assert x["rms_norm_m"] == pytest.approx(math.sqrt(sum(v * v for v in x["rms_m"])))
+        s = r["summary"][key]
+        norms = sorted(x["rms_norm_m"] for x in runs)
+        assert s["runs"] == 3 and s["failures"] == 0
+        assert s["rms_norm_m"]["median"] == pytest.approx(norms[1])
+        assert s["rms_norm_m"]["worst"] == pytest.approx(norms[-1])
+    # paired comparison: RCT on beats RCT off on every random plant
+    for on, off in zip(r["runs"]["rct"], r["runs"]["rct_off"], strict=True):
+        assert on["rms_norm_m"] < off["rms_norm_m"]
+    assert len(r["draws"]) == 3 and r["config"]["processes"] == 2
+
+
+def test_monte_carlo_is_reproducible_in_and_out_of_the_pool(short_mc: dict) -> None:
+    again = run_monte_carlo(n=3, seed=7, controllers=("rct", "rct_off"), duration_s=6.0, processes=1)
+    for key in ("rct", "rct_off"):
+        assert [x["rms_m"] for x in again["runs"][key]] == [x["rms_m"] for x in short_mc["runs"][key]]
+    assert again["draws"] == short_mc["draws"]
+
+
+def test_draws_are_independent_seeded_and_in_range() -> None:
+    draws = [draw(i, 0) for i in range(20)]
+    assert draw(3, 0) == draws[3] and draw(3, 1) != draws[3]
+    for d in draws:
+        assert set(d["factors"]) == set(UNCERTAIN_PARAMS)
+        assert all(FACTOR_LO <= f <= FACTOR_HI for f in d["factors"].values())
+        assert len(d["phases_rad"]) == 6 and all(0.0 <= p < 2.0 * math.pi for p in d["phases_rad"].values())
+    masses = [d["factors"]["mass_kg"] for d in draws]
+    inertias = [d["factors"]["jx_kg_m2"] for d in draws]
+    assert len(set(masses)) == 20 and masses != inertias  # each parameter drawn on its own
+    assert min(masses) < 0.8 and max(masses) > 1.2  # the draws cover the +-40% range
+
+
+def test_perturbed_scenario_scales_the_true_plant_and_shifts_phases() -> None:
+    base = load_scenario("paper")
+    d = draw(5, 0)
+    sc = perturbed_scenario(base, d)
+    assert sc.nominal == base.nominal
+    assert sc.true.mass_kg == pytest.approx(base.nominal.mass_kg * d["factors"]["mass_kg"])
+    assert sc.true.k_fw_n_s2 == pytest.approx(base.nominal.k_fw_n_s2 * d["factors"]["k_fw_n_s2"])
+    assert sc.disturbance.ramp_s == RAMP_S
+    assert sc.disturbance.force[2].phase_rad == pytest.approx(d["phases_rad"]["force_z"])
+    assert sc.disturbance.torque[0].amplitude == base.disturbance.torque[0].amplitude
+    # ramped in: the force is 0 at t = 0 although sin(phase) is not
+    dist = sc.make_plant().disturbance
+    assert dist.force(0.0) == (0.0, 0.0, 0.0) and dist.torque(0.0) == (0.0, 0.0, 0.0)
+    ph = d["phases_rad"]["force_z"]
+    assert dist.force(RAMP_S + 1.0)[2] == pytest.approx(math.sin(RAMP_S + 1.0 + ph))  # amplitude 1 N in z
+
+
+def test_failures_count_as_infinite_in_the_summary() -> None:
+    ok = {"failed": False, "status": "ok", "rms_m": [0.1, 0.1, 0.1], "rms_norm_m": 0.2, "max_norm_m": 0.3,
+          "att_err_rms_deg": 1.0, "saturation_s": 0.0}
+    bad = {"failed": True, "status": "crashed", "reason": "tilt", "saturation_s": 1.0}
+    s = summarize([ok, dict(ok, rms_norm_m=0.4), bad])
+    assert s["failures"] == 1 and s["failures_by_status"] == {"crashed": 1}
+    assert s["rms_norm_m"]["median"] == pytest.approx(0.4) and s["rms_norm_m"]["worst"] is None
+    assert s["worst_flown_rms_norm_m"] == pytest.approx(0.4) and s["worst_run"] == 2
+
+
+def test_monte_carlo_outputs(short_mc: dict, tmp_path: Path) -> None:
+    paths = write_mc(short_mc, tmp_path)
+    assert [p.name for p in paths] == ["montecarlo.json", "montecarlo.md", "montecarlo_hist.png"]
+    data = json.loads(paths[0].read_text())
+    assert data["summary"]["rct"]["runs"] == 3
+    md = paths[1].read_text()
+    assert "| RCT | 3 | 0 |" in md and "| RCT off | 3 | 0 |" in md
+    assert paths[2].read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_bad_study_input() -> None:
+    with pytest.raises(InputError, match="unknown"):
+        run_monte_carlo(n=1, controllers=("nope",), duration_s=6.0, processes=1)
+    with pytest.raises(InputError, match="duration"):
+        run_monte_carlo(n=1, controllers=("rct",), duration_s=2.0, processes=1)
+    with pytest.raises(InputError, match="divide"):
+        run_rate_study(rates=(300,), duration_s=6.0, processes=1)
+
+
+def test_rate_study_at_250_hz(tmp_path: Path) -> None:
+    """The paper's g_tau = 500 is predicted unstable at 250 Hz and does lose the vehicle; the controller's
+    recommended g_tau is predicted stable and flies the paper scenario."""
+    r = run_rate_study(rates=(250,), duration_s=6.0, processes=2)
+    rows = {row["variant"]: row for row in r["rows"]}
+    paper, rec, off = rows["paper g_tau"], rows["recommended g_tau"], rows["RCT off"]
+    assert not paper["predicted_stable"] and paper["failed"]
+    assert rec["predicted_stable"] and not rec["failed"], rec["reason"]
+    assert rec["g_tau"][0] < 500.0 and rec["g_tau"][1] < 500.0 and rec["g_tau"][2] == paper["g_tau"][2]
+    assert rec["rms_norm_m"] < off["rms_norm_m"] / 10.0
+    paths = write_rs(r, tmp_path)
+    md = paths[1].read_text()
+    assert "| 250 | paper g_tau | 500, 500, 100 | unstable |" in md
+    assert paths[2].read_bytes()[:8] == PNG_SIGNATURE

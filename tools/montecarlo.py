@@ -1,0 +1,46 @@
+"""Monte Carlo study of the paper scenario (rctfc/study/montecarlo.py): N random plants per controller.
+
+    /work/venv/bin/python tools/montecarlo.py [-n 50] [--seed 0] [--duration S] [--out docs/results]
+                                              [--controllers rct,rct_off,pid,se3] [--processes P]
+
+Writes OUT/montecarlo.json (every run), OUT/montecarlo.md (the table) and OUT/montecarlo_hist.png, and
+prints the table with the wall time (speed is measured here, never asserted in tests).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from rctfc.errors import RctfcError  # noqa: E402
+from rctfc.study.montecarlo import DEFAULT_CONTROLLERS, markdown, run_monte_carlo, write_outputs  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("-n", type=int, default=50, help="random plants (runs per controller), default 50")
+    p.add_argument("--seed", type=int, default=0, help="study seed (draws depend only on seed and run index)")
+    p.add_argument("--duration", type=float, default=None, help="seconds per flight (default: the mission's, 30)")
+    p.add_argument("--out", default="docs/results", help="output folder (default docs/results)")
+    p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
+                   help=f"comma-separated, from {', '.join(DEFAULT_CONTROLLERS)}")
+    p.add_argument("--processes", type=int, default=None, help="worker processes (default: all cores)")
+    args = p.parse_args(argv)
+    try:
+        result = run_monte_carlo(n=args.n, seed=args.seed, duration_s=args.duration, processes=args.processes,
+                                 controllers=tuple(c.strip() for c in args.controllers.split(",") if c.strip()))
+        paths = write_outputs(result, args.out)
+    except RctfcError as e:
+        print(f"montecarlo: error: {e}", file=sys.stderr)
+        return e.exit_code
+    print(markdown(result))
+    for path in paths:
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
