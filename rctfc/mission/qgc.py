@@ -112,7 +112,7 @@ WPL_FIELDS = "INDEX CURRENT FRAME COMMAND P1 P2 P3 P4 LAT LON ALT AUTOCONTINUE"
 
 def parse_wpl(text: str, path: str) -> tuple[list[Item], tuple[float, float, float] | None]:
     """QGC WPL 110 text -> (items, home or None). Line with index 0 and command 16 is the home position
-    (Mission Planner / ArduPilot convention): the origin, not flown."""
+    (Mission Planner / ArduPilot convention): the origin, not flown. param4 (yaw) 0 means no yaw given."""
     lines = text.splitlines()
     header = lines[0].strip() if lines else ""
     if header != "QGC WPL 110":
@@ -133,7 +133,8 @@ def parse_wpl(text: str, path: str) -> tuple[list[Item], tuple[float, float, flo
         if seq == 0 and cmd == CMD_WAYPOINT:
             home = (p[4], p[5], p[6] if frame in AMSL_FRAMES else math.nan)
             continue
-        items.append(Item(f"{path}:{n}", f"line {n} (seq {seq})", cmd, frame, (p[0], p[1], p[2], p[3]),
+        yaw = math.nan if p[3] == 0.0 else p[3]  # Mission Planner writes 0 for "no yaw given"
+        items.append(Item(f"{path}:{n}", f"line {n} (seq {seq})", cmd, frame, (p[0], p[1], p[2], yaw),
                           p[4], p[5], p[6]))
     return items, home
 
@@ -147,29 +148,29 @@ class _Builder:
     def __init__(self, style: str, speed: float):
         self.style, self.speed = style, speed
         self.segments: list[dict] = []
-        self.pending: list[tuple[float, float, float]] = []
-        self.pending_where = ""
+        self.pending: list[tuple[tuple[float, float, float], str]] = []  # (point, where)
         self.pending_yaw: float | None = None
         self.pos = (0.0, 0.0, 0.0)  # end of the last point added
         self.yaw_deg = 0.0  # yaw the vehicle will have, degrees
 
+    def yaw_change(self, yaw_deg: float | None) -> float | None:
+        """yaw_deg if it differs from the current yaw (and make it current), else None."""
+        if yaw_deg is None or abs((yaw_deg - self.yaw_deg + 180.0) % 360.0 - 180.0) < 1e-6:
+            return None
+        self.yaw_deg = yaw_deg
+        return yaw_deg
+
     def add_point(self, p: tuple[float, float, float], where: str, yaw_deg: float | None) -> None:
-        if yaw_deg is not None and abs((yaw_deg - self.yaw_deg + 180.0) % 360.0 - 180.0) < 1e-6:
-            yaw_deg = None  # no change
-        if yaw_deg is not None:
-            self.yaw_deg = yaw_deg
+        yaw_deg = self.yaw_change(yaw_deg)
         if math.dist(p, self.pos) < MIN_LEG_M:
-            if yaw_deg is not None:
+            if yaw_deg is not None:  # turn on the spot
                 self.flush()
                 self.segments.append({"type": "hover", "duration_s": 2.0, "yaw_deg": yaw_deg, "__where__": where})
             return
+        self.pending.append((p, where))
+        self.pos = p
         if yaw_deg is not None:  # a yaw change ends the smooth piece at this point
             self.pending_yaw = yaw_deg
-        if not self.pending:
-            self.pending_where = where
-        self.pending.append(p)
-        self.pos = p
-        if yaw_deg is not None:
             self.flush()
 
     def flush(self) -> None:
@@ -177,19 +178,17 @@ class _Builder:
             return
         yaw = {} if self.pending_yaw is None else {"yaw_deg": self.pending_yaw}
         if self.style == "smooth":
-            self.segments.append({"type": "waypoints", "points_m": [list(p) for p in self.pending],
-                                  "speed_m_s": self.speed, **yaw, "__where__": self.pending_where})
+            self.segments.append({"type": "waypoints", "points_m": [list(p) for p, _ in self.pending],
+                                  "speed_m_s": self.speed, **yaw, "__where__": self.pending[0][1]})
         else:
-            for k, p in enumerate(self.pending):
+            for k, (p, where) in enumerate(self.pending):
                 last = k == len(self.pending) - 1
                 self.segments.append({"type": "line", "to_m": list(p), "speed_m_s": self.speed,
-                                      **(yaw if last else {}), "__where__": self.pending_where})
+                                      **(yaw if last else {}), "__where__": where})
         self.pending, self.pending_yaw = [], None
 
     def add(self, seg: dict) -> None:
         self.flush()
-        if "yaw_deg" in seg:
-            self.yaw_deg = seg["yaw_deg"]
         self.segments.append(seg)
 
 
@@ -241,7 +240,7 @@ def items_to_mission(items: list[Item], home: tuple[float, float, float] | None,
                                  "first, or after a land)")
             if p[2] >= 0:
                 raise InputError(f"{it.where}: takeoff altitude {-p[2]:g} m is not above home (allowed: > 0 m)")
-            b.add({"type": "takeoff", "altitude_m": -p[2], "__where__": it.where, **_yaw(yaw)})
+            b.add({"type": "takeoff", "altitude_m": -p[2], "__where__": it.where, **_yaw(b.yaw_change(yaw))})
             b.pos, airborne = (b.pos[0], b.pos[1], p[2]), True
             if _has_coords(it):
                 b.add_point(p, it.where, None)
@@ -260,7 +259,7 @@ def items_to_mission(items: list[Item], home: tuple[float, float, float] | None,
         else:  # land: fly over the landing point (if given), then descend to the ground
             if _has_coords(it):
                 b.add_point((p[0], p[1], b.pos[2]), it.where, None)
-            b.add({"type": "land", "__where__": it.where, **_yaw(yaw)})
+            b.add({"type": "land", "__where__": it.where, **_yaw(b.yaw_change(yaw))})
             b.pos, airborne = (b.pos[0], b.pos[1], 0.0), False
     b.flush()
     if not b.segments:
@@ -275,6 +274,7 @@ def items_to_mission(items: list[Item], home: tuple[float, float, float] | None,
         "frame": "NED",
         "units": {"length": "m", "time": "s", "angle": "deg"},
         "start": "ground",
+        "scenario": "nominal",
         "origin": origin,
         "segments": b.segments,
     }

@@ -350,8 +350,9 @@ def _origin(r: Reader, problems: Problems) -> dict[str, float] | None:
         return None
     o.check_keys(["lat_deg", "lon_deg", "alt_amsl_m"])
     out = {"lat_deg": o.number("lat_deg", lo=-90.0, hi=90.0, unit="deg"),
-           "lon_deg": o.number("lon_deg", lo=-180.0, hi=180.0, unit="deg"),
-           "alt_amsl_m": o.number("alt_amsl_m", default=0.0, unit="m")}
+           "lon_deg": o.number("lon_deg", lo=-180.0, hi=180.0, unit="deg")}
+    if o.has("alt_amsl_m"):
+        out["alt_amsl_m"] = o.number("alt_amsl_m", unit="m")
     return None if o.failed() else out  # type: ignore[return-value]
 
 
