@@ -80,9 +80,8 @@ def test_once_snapshot_against_a_udp_vehicle():
     assert "INFO      Takeoff detected" in out
     sender = next(ln for ln in out.splitlines() if ln.strip("│ ").startswith("1/1 "))
     fields = sender.strip("│ ").split()
-    assert fields[1] == "QUADROTOR" and fields[4] == "4" and fields[6] == "4" and fields[7] == "0"
-    assert fields[2] == fields[3]  # every packet distinct: msgs == rx
-    assert "garbage 1" in out and "(1 datagrams)" in out
+    assert fields[1] == "QUADROTOR" and fields[3] == "4" and fields[5] == "4" and fields[6] == "0"
+    assert "bad: crc 0 garbage 1 truncated 0 other 0 (1 datagrams)" in out
     for mtype in ("LOCAL_POSITION_NED", "POSITION_TARGET_LOCAL_NED", "ATTITUDE_QUATERNION",
                   "ACTUATOR_CONTROL_TARGET", "HEARTBEAT", "STATUSTEXT"):
         assert mtype in out

@@ -138,7 +138,7 @@ def test_rotor_bars_and_saturation_flags():
     model = TelemetryModel(params=params)
     v = DemoVehicle()
     act = mavlink.MAVLink_actuator_control_target_message(0, 0, [1.0, floor, 0.0, 0.5, 0, 0, 0, 0])
-    deliver(model, v, [act], 1.0)
+    deliver(model, v, [v.heartbeat(armed=True), act], 1.0)
     assert model.rotors.flags == ("MAX", "MIN", "ZERO", "")
     out = text_of(model)
     rows = [ln.strip("│ ") for ln in out.splitlines()]
@@ -155,8 +155,11 @@ def test_zero_rotors_while_disarmed_are_not_counted_as_saturation():
     model = TelemetryModel()
     v = DemoVehicle()
     idle = mavlink.MAVLink_actuator_control_target_message(0, 0, [0.0] * 8)
+    deliver(model, v, [idle], 0.5)  # armed state unknown before the first HEARTBEAT: not counted
     deliver(model, v, [v.heartbeat(armed=False), idle], 1.0)
     assert model.rotors.flags == ("ZERO",) * 4 and model.rotors.samples == 0
+    out = text_of(model)
+    assert "disarmed: rotors stopped" in out and "SAT" not in out
     deliver(model, v, [v.heartbeat(armed=True), idle], 2.0)
     assert model.rotors.samples == 1 and model.rotors.saturated_samples == 1
 
@@ -172,7 +175,9 @@ def test_frozen_sequence_numbers_are_reported_not_counted_as_loss():
         model.handle(msg, 1.0)
     assert model.total_loss() == (0, 0)
     out = text_of(model, width=100)
-    assert "vehicle 1/1: seq does not increment: loss unknown" in out and "seq frozen" in out
+    assert "vehicle 1/1: seq does not increment: loss unknown" in out
+    sender = next(ln.strip("│ ").split() for ln in out.splitlines() if ln.strip("│ ").startswith("1/1 "))
+    assert sender[4] == "frozen"
 
 
 def test_rates_per_message_type():
@@ -279,10 +284,25 @@ def test_bad_data_and_unknown_messages_are_counted():
     seq = model.streams[(1, 1)].seq
     assert (seq.received, seq.lost) == (2, 1)  # the corrupted packet is a gap; the unknown one is not
     out = text_of(model, width=140)
-    assert "crc 1 garbage 1" in out and "unknown 1" in out
+    assert "bad: crc 1 garbage 1" in out and "1 unknown" in out
 
 
 def test_sparkline_scales_to_the_largest_value():
     assert sparkline([0.0, 0.5, 1.0, None]) == "▁▅█ "
     assert sparkline([0.0, 1.0], ascii_only=True) == "_@"
     assert sparkline([]) == ""
+
+
+def test_wide_console_uses_two_columns_and_compact_view_is_shorter():
+    model = TelemetryModel()
+    v = DemoVehicle()
+    fly(model, v, seconds=3.0)
+    wide = text_of(model, width=130)
+    assert any("Tracking" in ln and "Attitude" in ln for ln in wide.splitlines())
+    narrow = text_of(model, width=80)
+    assert not any("Tracking" in ln and "Attitude" in ln for ln in narrow.splitlines())
+    console = Console(record=True, width=80, color_system=None)
+    console.print(render(model, compact=True))
+    compact = console.export_text()
+    assert "rates /s: ACTUATOR_CONTROL_TARGET 50.0" in compact
+    assert len(compact.splitlines()) < len(narrow.splitlines())

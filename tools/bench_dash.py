@@ -22,6 +22,19 @@ def per_call_us(fn, n: int) -> float:  # noqa: ANN001
     return (time.perf_counter() - t0) / n * 1e6
 
 
+def send(datagrams: list[bytes], addr: tuple[str, int], rate: int, sent: list[int]) -> None:
+    """Send 3 s of datagrams paced at `rate` per second."""
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    t0 = time.monotonic()
+    for k in range(3 * rate):
+        s.sendto(datagrams[k % len(datagrams)], addr)
+        sent[0] += 1
+        delay = t0 + (k + 1) / rate - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+    s.close()
+
+
 def main() -> None:
     v = DemoVehicle()
     n = 2000
@@ -43,18 +56,7 @@ def main() -> None:
     for rate in (1000, 2000, 4000):
         model = TelemetryModel()
         sent = [0]
-
-        def send() -> None:
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            t0 = time.monotonic()
-            for k in range(3 * rate):
-                s.sendto(datagrams[k % n], (host, int(port)))
-                sent[0] += 1
-                delay = t0 + (k + 1) / rate - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
-
-        th = threading.Thread(target=send)
+        th = threading.Thread(target=send, args=(datagrams, (host, int(port)), rate, sent))
         th.start()
         next_draw = time.monotonic()
         while th.is_alive() or src.poll(model, 0.2):

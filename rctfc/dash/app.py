@@ -15,11 +15,12 @@ from rich.live import Live
 
 from rctfc.dash.model import TelemetryModel
 from rctfc.dash.source import MavSource
-from rctfc.dash.view import render
+from rctfc.dash.view import DashboardView, render
 from rctfc.vehicle import VehicleParams
 
 HEARTBEAT_PERIOD_S = 1.0
 TIMESYNC_PERIOD_S = 1.0
+COMPACT_BELOW_ROWS = 50  # terminals shorter than this get the compact view
 
 
 def run_loop(source: MavSource, model: TelemetryModel, *, duration_s: float | None = None,
@@ -91,11 +92,14 @@ def run_dashboard(url: str, stop_event: threading.Event | None = None, *, consol
         if on_open is not None:
             on_open(source, model)
         if console.is_terminal:
-            with Live(render(model, title), console=console, auto_refresh=False, transient=False) as live:
+            def frame() -> DashboardView:
+                return render(model, title, compact=console.height < COMPACT_BELOW_ROWS)
+
+            with Live(frame(), console=console, auto_refresh=False, transient=False) as live:
                 run_loop(source, model, duration_s=seconds, stop_event=stop_event, heartbeat=heartbeat,
                          timesync=timesync, redraw_hz=redraw_hz,
-                         on_redraw=lambda: live.update(render(model, title), refresh=True))
-                live.update(render(model, title), refresh=True)
+                         on_redraw=lambda: live.update(frame(), refresh=True))
+                live.update(frame(), refresh=True)
         else:
             state = {"next": time.monotonic() + plain_every_s}
 

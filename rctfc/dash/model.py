@@ -175,7 +175,7 @@ class Rotors:
     flags: tuple[str, ...] = ()  # per rotor: "" | "MAX" | "MIN" (w_min floor) | "ZERO"
     rx_s: float | None = None
     source: str = ""
-    samples: int = 0  # while armed (or before any HEARTBEAT)
+    samples: int = 0  # while the vehicle's HEARTBEAT says armed
     saturated_samples: int = 0  # samples with at least one rotor saturated
     rotor_sat: list[int] = field(default_factory=lambda: [0, 0, 0, 0])
 
@@ -205,7 +205,7 @@ class TelemetryModel:
     """Everything the dashboard shows, updated message by message."""
 
     def __init__(self, *, sysid: int | None = None, stale_s: float = 2.0, params: VehicleParams | None = None,
-                 sat_margin: float = 0.005, history_s: float = 10.0, history_bins: int = 40,
+                 sat_margin: float = 0.005, history_s: float = 10.0, history_bins: int = 30,
                  rate_window_s: float = 2.0, ref_max_age_s: float = 1.0) -> None:
         p = params or VehicleParams()
         self.stale_s = stale_s
@@ -543,8 +543,8 @@ class TelemetryModel:
         flags = tuple("MAX" if x >= 1.0 - m else "ZERO" if x <= m else "MIN" if x <= floor + m else ""
                       for x in c)
         ro.controls, ro.flags, ro.rx_s, ro.source = c, flags, now_s, mtype
-        if self.vehicle.heartbeat_rx_s is not None and not self.vehicle.armed:
-            return  # disarmed rotors at 0 are not saturation: statistics count armed samples only
+        if not self.vehicle.armed:
+            return  # stopped rotors are not saturation: statistics count samples while armed only
         ro.samples += 1
         if any(flags):
             ro.saturated_samples += 1

@@ -16,39 +16,40 @@ from rich.text import Text
 
 from rctfc.dash.model import LANDED_STATES, MAV_AUTOPILOTS, MAV_STATES, MAV_TYPES, SEVERITY, TelemetryModel
 
-WIDE_COLUMNS = 110
+WIDE_COLUMNS = 120
 ROTOR_NAMES = ("front", "left", "back", "right")  # "+" layout, rotors 1..4
 SPARK = "▁▂▃▄▅▆▇█"
 SPARK_ASCII = "_.-=+*#@"
 DEG = 180.0 / math.pi
 
 
-def render(model: TelemetryModel, title: str = "rctfc dash") -> DashboardView:
-    """The whole dashboard for the model's current state (at model.now_s)."""
-    return DashboardView(model, title)
+def render(model: TelemetryModel, title: str = "rctfc dash", compact: bool = False) -> DashboardView:
+    """The whole dashboard for the model's current state (at model.now_s). compact: message rates on a
+    few wrapped lines instead of a table, and fewer STATUSTEXT lines (for short terminals)."""
+    return DashboardView(model, title, compact)
 
 
 class DashboardView:
-    def __init__(self, model: TelemetryModel, title: str) -> None:
+    def __init__(self, model: TelemetryModel, title: str, compact: bool = False) -> None:
         self.model = model
         self.title = title
+        self.compact = compact
 
     def __rich_console__(self, console: Console, options: ConsoleOptions) -> RenderResult:
         m = self.model
         ascii_only = options.ascii_only
-        panels = [tracking_panel(m, ascii_only), attitude_panel(m), rotors_panel(m, ascii_only),
-                  link_panel(m)]
+        tracking, attitude = tracking_panel(m, ascii_only), attitude_panel(m)
+        rotors, link = rotors_panel(m, ascii_only), link_panel(m, self.compact)
+        messages = messages_panel(m, 3 if self.compact else 5)
         yield header(m, self.title)
-        if options.max_width >= WIDE_COLUMNS:
+        if options.max_width >= WIDE_COLUMNS:  # two independent columns
             grid = Table.grid(expand=True, padding=(0, 1))
             grid.add_column(ratio=1)
             grid.add_column(ratio=1)
-            grid.add_row(panels[0], panels[1])
-            grid.add_row(panels[2], panels[3])
+            grid.add_row(Group(tracking, rotors, messages), Group(attitude, link))
             yield grid
         else:
-            yield from panels
-        yield messages_panel(m)
+            yield from (tracking, attitude, rotors, link, messages)
 
 
 # ---- helpers -----------------------------------------------------------------------------------------
@@ -205,17 +206,17 @@ def attitude_panel(m: TelemetryModel) -> Panel:
         tab.add_column(justify="right", no_wrap=True)
     tab.columns[0].justify = "left"
     q = a.q or (None,) * 4
-    _row(tab, "q [w x y z]", *(_f(c, "+8.4f") for c in q), style=dim)
+    _row(tab, "q wxyz", *(_f(c, "+8.4f") for c in q), style=dim)
     e = a.euler_rad
-    _row(tab, "roll pitch yaw deg", *(_f(c * DEG if e else None, "+8.2f") for c in (e or (0, 0, 0))), "",
+    _row(tab, "rpy deg", *(_f(c * DEG if e else None, "+8.2f") for c in (e or (0, 0, 0))), "",
                 style=dim)
     w = a.rates_rad_s
-    _row(tab, "p q r deg/s", *(_f(c * DEG if w else None, "+8.2f") for c in (w or (0, 0, 0))), "", style=dim)
+    _row(tab, "pqr deg/s", *(_f(c * DEG if w else None, "+8.2f") for c in (w or (0, 0, 0))), "", style=dim)
     if a.q_ref is not None:
         err = a.error_angle_rad()
         _row(tab, "q ref", *(_f(c, "+8.4f") for c in a.q_ref),
                     style="dim" if m.is_stale(a.ref_rx_s) else "")
-        _row(tab, "attitude error deg", _f(err * DEG if err is not None else None, "8.2f"), "", "", "")
+        _row(tab, "err deg", _f(err * DEG if err is not None else None, "8.2f"), "", "", "")
     parts: list = []
     line = _stale_line(m, "ATTITUDE_QUATERNION", a.rx_s)
     if line is not None:
@@ -233,11 +234,12 @@ def rotors_panel(m: TelemetryModel, ascii_only: bool = False) -> Panel:
     for justify in ("left", "left", "right", "right", "left"):
         tab.add_column(justify=justify, no_wrap=True)
     controls = ro.controls or ()
+    disarmed = m.vehicle.heartbeat_rx_s is not None and not m.vehicle.armed
     for i, name in enumerate(ROTOR_NAMES):
         if i < len(controls):
             c = controls[i]
-            flag = ro.flags[i]
-            style = "dim" if stale else ("bold red" if flag else "green")
+            flag = "" if disarmed else ro.flags[i]
+            style = "dim" if stale or disarmed else ("bold red" if flag else "green")
             w = math.sqrt(max(0.0, c)) * m.w_max_rad_s if math.isfinite(c) else float("nan")
             _row(tab, f"{i + 1} {name}", Text(bar(c, 20, ascii_only), style=style), _f(c, "6.3f"),
                         f"{_f(w, '5.0f')} rad/s", Text(f"SAT {flag}" if flag else "", style=style))
@@ -248,16 +250,18 @@ def rotors_panel(m: TelemetryModel, ascii_only: bool = False) -> Panel:
     if line is not None:
         parts.append(line)
     parts.append(tab)
+    if disarmed:
+        parts.append(Text("disarmed: rotors stopped", style="dim"))
     if ro.samples:
         pct = 100.0 * ro.saturated_samples / ro.samples
         per = " ".join(f"{100.0 * k / ro.samples:.1f}" for k in ro.rotor_sat)
-        parts.append(Text(f"saturated {pct:.1f} % of {ro.samples} (rotors {per} %) floor c {m.rotor_floor:.4f}",
+        parts.append(Text(f"saturated {pct:.1f} % of {ro.samples} ({per}), floor {m.rotor_floor:.4f}",
                           style="dim"))
     return Panel(Group(*parts), title=_stale_title(m, "Rotors (command c in [0, 1])", ro.rx_s),
                  title_align="left")
 
 
-def link_panel(m: TelemetryModel) -> Panel:
+def link_panel(m: TelemetryModel, compact: bool = False) -> Panel:
     lk = m.link
     parts: list = []
     state = m.link_state
@@ -270,40 +274,45 @@ def link_panel(m: TelemetryModel) -> Panel:
     rates = m.rates()
     lost, received = m.total_loss()
     ratio = 100.0 * lost / (lost + received) if lost + received else 0.0
-    parts.append(Text(f"rx {lk.messages} msgs ({sum(rates.values()):.0f}/s), {lk.bytes} bytes, "
-                      f"{lk.datagrams} datagrams", style=""))
+    parts.append(Text(f"rx {lk.messages} msgs ({sum(rates.values()):.0f}/s), {lk.bytes} B, {lk.datagrams} "
+                      f"datagrams, {lk.unknown} unknown"))
     vs = m.vehicle_stream()
-    loss = Text(f"loss {lost} of {lost + received} ({ratio:.2f} %) all senders", style="red" if lost else "")
+    loss = Text(f"loss all {lost}/{lost + received} ({ratio:.2f} %)", style="red" if lost else "")
     if vs is not None:
-        loss.append(f"; vehicle {vs.sysid}/{vs.compid}: ")
+        loss.append(f"  vehicle {vs.sysid}/{vs.compid}: ")
         if vs.seq.frozen:
             loss.append("seq does not increment: loss unknown", style="bold yellow")
         else:
             loss.append(f"{vs.seq.lost} ({100.0 * vs.seq.loss_ratio():.2f} %)", style="red" if vs.seq.lost else "")
     parts.append(loss)
-    bad = (f"bad: crc {lk.bad_crc} garbage {lk.bad_prefix} truncated {lk.truncated} other {lk.bad_other} "
-           f"({lk.bad_datagrams} datagrams)  unknown {lk.unknown}")
     anybad = lk.bad_crc or lk.bad_prefix or lk.truncated or lk.bad_other
-    parts.append(Text(bad, style="yellow" if anybad else ""))
+    parts.append(Text(f"bad: crc {lk.bad_crc} garbage {lk.bad_prefix} truncated {lk.truncated} other "
+                      f"{lk.bad_other} ({lk.bad_datagrams} datagrams)", style="yellow" if anybad else ""))
     if lk.link_errors:
         parts.append(Text(f"link errors {lk.link_errors}: {lk.last_error}", style="red"))
-    senders = _table("sender", "type", "msgs", "rx", "lost", "loss %", "late", "dup", "restarts")
+    senders = _table("sender", "type", "rx", "lost", "loss%", "late", "dup", "rst")
+    senders.columns[1].overflow = "ellipsis"
+    for col in senders.columns[2:]:
+        col.min_width = len(str(col.header))
     for (sysid, compid), s in sorted(m.streams.items()):
         sq = s.seq
         _row(senders, f"{sysid}/{compid}", MAV_TYPES.get(s.mav_type, "?") if s.mav_type is not None else "?",
-             str(s.messages), str(sq.received), str(sq.lost),
-             "seq frozen" if sq.frozen else f"{100.0 * sq.loss_ratio():.2f}", str(sq.late), str(sq.duplicates),
-             str(sq.restarts), style="dim" if m.is_stale(s.last_rx_s) else ("red" if sq.lost else ""))
+             str(sq.received), str(sq.lost), "frozen" if sq.frozen else f"{100.0 * sq.loss_ratio():.2f}",
+             str(sq.late), str(sq.duplicates), str(sq.restarts),
+             style="dim" if m.is_stale(s.last_rx_s) else ("red" if sq.lost else ""))
     parts.append(senders)
-    rt = _table("message", "rate /s", "count")
-    for mtype in sorted(rates):
-        _row(rt, mtype, f"{rates[mtype]:.1f}", str(m.counts.get(mtype, 0)))
-    parts.append(rt)
+    if compact:
+        parts.append(Text("rates /s: " + "  ".join(f"{t} {rates[t]:.1f}" for t in sorted(rates))))
+    else:
+        rt = _table("message", "rate /s", "count")
+        for mtype in sorted(rates):
+            _row(rt, mtype, f"{rates[mtype]:.1f}", str(m.counts.get(mtype, 0)))
+        parts.append(rt)
     return Panel(Group(*parts), title=_stale_title(m, "Link", lk.last_rx_s), title_align="left")
 
 
-def messages_panel(m: TelemetryModel) -> Panel:
-    texts = m.vehicle.statustexts
+def messages_panel(m: TelemetryModel, last: int = 5) -> Panel:
+    texts = list(m.vehicle.statustexts)[-last:]
     if not texts:
         body: Text | Group = Text("no STATUSTEXT yet", style="dim")
     else:
