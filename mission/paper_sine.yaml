@@ -9,6 +9,7 @@ frame: NED
 units: {length: m, time: s, angle: deg}
 start: air
 scenario: paper
+metrics_from_s: 5.0                  # RMS / max tracking errors over t >= 5 s (NOTES.md)
 segments:
   - type: sine
     duration_s: 30.0

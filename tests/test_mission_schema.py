@@ -65,6 +65,19 @@ def test_hover_mission_shape():
     assert m.limits == Limits() and m.scenario == "nominal"
 
 
+def test_paper_metadata_and_metrics_window(tmp_path):
+    m = load_mission(MISSION_DIR / "paper_sine.yaml")
+    assert (m.start, m.scenario, m.metrics_from_s) == ("air", "paper", 5.0)
+    p = write(tmp_path, """\
+        metrics_from_s: 99
+        segments:
+          - type: takeoff
+            altitude_m: 1
+        """)
+    with pytest.raises(InputError, match=r"m.yaml:4: metrics_from_s: 99 s is not before the end of the mission"):
+        load_mission(p)
+
+
 def test_limits_from_the_file_are_used(tmp_path):
     p = write(tmp_path, """\
         limits: {max_speed_m_s: 2.5, max_acc_m_s2: 3, max_tilt_deg: 20}

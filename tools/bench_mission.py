@@ -24,11 +24,12 @@ def bench(path: str, repeats: int = 5) -> tuple[float, dict[str, float]]:
     for seg, start in zip(traj.segments, traj.starts_s, strict=True):
         m = max(1, int(seg.duration_s * 1000))
         local = [start + k * 1e-3 for k in range(m)]
-        t0 = time.perf_counter()
-        for t in local:
-            traj.sample(t)
-        us = (time.perf_counter() - t0) / m * 1e6
-        per_kind[seg.kind] = min(per_kind.get(seg.kind, us), us)
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for t in local:
+                traj.sample(t)
+            us = (time.perf_counter() - t0) / m * 1e6
+            per_kind[seg.kind] = min(per_kind.get(seg.kind, us), us)
     return best, per_kind
 
 

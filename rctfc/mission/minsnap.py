@@ -119,3 +119,12 @@ def corridor_points(points: list[Vec3], max_deviation_m: float, max_points: int 
             return None
         a, b = pts[worst], pts[worst + 1]
         pts.insert(worst + 1, ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2))
+
+
+def peak_speed(points: list[Vec3], durations_s: list[float], n_per_leg: int = 400) -> float:
+    """Largest |velocity| (m/s) of the minimum-snap path, sampled densely on every leg (numpy)."""
+    best = 0.0
+    for c, t in zip(solve_min_snap(points, durations_s), durations_s, strict=True):
+        vel = np.polynomial.polynomial.polyval(np.linspace(0.0, t, n_per_leg), np.polynomial.polynomial.polyder(c))
+        best = max(best, float(np.max(np.linalg.norm(vel, axis=0))))
+    return best

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rctfc.errors import InputError
-from rctfc.mission.minsnap import corridor_points
+from rctfc.mission.minsnap import corridor_points, peak_speed
 from rctfc.mission.segments import (
     CircleShape,
     Figure8Shape,
@@ -28,8 +28,8 @@ from rctfc.mission.trajectory import Stats, Trajectory, stats
 from rctfc.quat import Vec3
 
 SCHEMA_VERSION = 1
-TOP_KEYS = ["version", "name", "description", "frame", "units", "start", "scenario", "limits", "origin",
-            "segments"]
+TOP_KEYS = ["version", "name", "description", "frame", "units", "start", "scenario", "metrics_from_s", "limits",
+            "origin", "segments"]
 UNITS = {"length": "m", "time": "s", "angle": "deg"}
 COMMON_KEYS = ["type", "yaw_deg", "yaw_rad"]
 SEGMENT_KEYS: dict[str, list[str]] = {
@@ -73,6 +73,7 @@ class Mission:
     scenario: str | None = None  # suggested simulator scenario (sim.scenario.load_scenario name)
     limits: Limits = field(default_factory=Limits)
     origin: dict[str, float] | None = None  # geodetic origin of the local frame (lat_deg, lon_deg, alt_amsl_m)
+    metrics_from_s: float = 0.0  # tracking metrics (RMS, max error) are taken from this mission time on
 
     @property
     def duration_s(self) -> float:
@@ -89,7 +90,8 @@ class Mission:
         st = self.stats()
         lines = [
             f"{self.name}: {self.duration_s:.2f} s, {len(self.segments)} segments, start {self.start}"
-            + (f", scenario {self.scenario}" if self.scenario else ""),
+            + (f", scenario {self.scenario}" if self.scenario else "")
+            + (f", metrics from {self.metrics_from_s:g} s" if self.metrics_from_s else ""),
             f"  max speed {st.speed_m_s.value:.2f} m/s (t={st.speed_m_s.t_s:.2f} s), "
             f"max acc {st.acc_m_s2.value:.2f} m/s^2 (t={st.acc_m_s2.t_s:.2f} s), "
             f"max tilt {math.degrees(st.tilt_rad.value):.1f} deg (t={st.tilt_rad.t_s:.2f} s)",
@@ -300,8 +302,8 @@ def _waypoints(r: Reader, c: _Ctx) -> Segment | None:
         full = refined
     # Leg times in proportion to distance, then all scaled so that the peak speed is speed_m_s.
     durations = [math.dist(full[i - 1], full[i]) for i in range(1, len(full))]
-    peak = stats(MinSnap(c.pos, full[1:], durations, c.yaw, yaw).sample, 0.0, sum(durations), 0.002)
-    seg = MinSnap(c.pos, full[1:], [d * peak.speed_m_s.value / speed for d in durations], c.yaw, yaw)
+    peak = peak_speed(full, durations)
+    seg = MinSnap(c.pos, full[1:], [d * peak / speed for d in durations], c.yaw, yaw)
     seg.given = [c.pos, *pts]
     return seg
 
@@ -406,6 +408,7 @@ def build_mission(root: Val, path: str, problems: Problems, check_limits: bool =
     description = r.text("description", default="")
     start = r.choice("start", ["ground", "air"], default="ground")
     scenario = r.text("scenario", default=None)
+    metrics_from = r.number("metrics_from_s", default=0.0, lo=0.0, unit="s")
     limits = _limits(r, problems)
     origin = _origin(r, problems)
 
@@ -439,13 +442,16 @@ def build_mission(root: Val, path: str, problems: Problems, check_limits: bool =
         return None
     traj = Trajectory(segments)
     _assert_joins(traj)
+    if metrics_from is not None and metrics_from >= traj.duration_s:
+        r.bad("metrics_from_s", f"{metrics_from:g} s is not before the end of the mission ({traj.duration_s:.3g} s)",
+              f"0 <= metrics_from_s < {traj.duration_s:.3g}")
     for seg, t0 in zip(segments, traj.starts_s, strict=True):
         if check_limits:
             _check_limits(seg, t0, limits, start, problems)
     if problems.items:
         return None
     return Mission(name=name, source=Path(path), segments=segments, trajectory=traj, description=description,
-                   start=start, scenario=scenario, limits=limits, origin=origin)
+                   start=start, scenario=scenario, limits=limits, origin=origin, metrics_from_s=metrics_from or 0.0)
 
 
 def _assert_joins(traj: Trajectory) -> None:
