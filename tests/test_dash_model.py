@@ -304,5 +304,5 @@ def test_wide_console_uses_two_columns_and_compact_view_is_shorter():
     console = Console(record=True, width=80, color_system=None)
     console.print(render(model, compact=True))
     compact = console.export_text()
-    assert "rates /s: ACTUATOR_CONTROL_TARGET 50.0" in compact
+    assert "rates /s: ACTUATOR_CONTROL_TARGET=50.0" in compact
     assert len(compact.splitlines()) < len(narrow.splitlines())

@@ -14,7 +14,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("url", help="pymavlink connection string, e.g. udpin:127.0.0.1:14550, "
                         "udpout:127.0.0.1:14550, tcp:127.0.0.1:5760, /dev/ttyUSB0,57600")
     parser.add_argument("--once", action="store_true",
-                        help="collect for --seconds, print one plain snapshot and exit (exit 3 if nothing came)")
+                        help="collect for --seconds, print one snapshot and exit (exit 3 if nothing came)")
     parser.add_argument("--seconds", type=float, default=None,
                         help="how long to collect with --once (default 2), or to run the live view (default: "
                         "until Ctrl-C)")

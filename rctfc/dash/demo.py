@@ -111,6 +111,8 @@ def stream(host: str, port: int, seconds: float, rate_hz: float) -> None:
         if t >= next_hb:
             sock.sendto(v.pack(v.heartbeat()), (host, port))
             next_hb += 1.0
+        if k == 0:
+            sock.sendto(v.pack(v.statustext("demo: armed, OFFBOARD, following sin t")), (host, port))
         sock.sendto(b"".join(v.pack(m) for m in v.state(t)), (host, port))
         k += 1
 

@@ -302,7 +302,7 @@ def link_panel(m: TelemetryModel, compact: bool = False) -> Panel:
              style="dim" if m.is_stale(s.last_rx_s) else ("red" if sq.lost else ""))
     parts.append(senders)
     if compact:
-        parts.append(Text("rates /s: " + "  ".join(f"{t} {rates[t]:.1f}" for t in sorted(rates))))
+        parts.append(Text("rates /s: " + "  ".join(f"{t}={rates[t]:.1f}" for t in sorted(rates))))
     else:
         rt = _table("message", "rate /s", "count")
         for mtype in sorted(rates):
