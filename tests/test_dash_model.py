@@ -306,3 +306,22 @@ def test_wide_console_uses_two_columns_and_compact_view_is_shorter():
     compact = console.export_text()
     assert "rates /s: ACTUATOR_CONTROL_TARGET=50.0" in compact
     assert len(compact.splitlines()) < len(narrow.splitlines())
+
+
+def test_non_finite_values_are_shown_as_dashes_not_crashes():
+    model = TelemetryModel()
+    v = DemoVehicle()
+    nan, inf = float("nan"), float("inf")
+    deliver(model, v, [
+        v.heartbeat(),
+        mavlink.MAVLink_position_target_local_ned_message(1000, 1, 0b1001_1100_0000, 0, 0, 0, 0, 0, 0,
+                                                          0, 0, 0, 0, 0),
+        mavlink.MAVLink_local_position_ned_message(1000, nan, 1.0, inf, nan, 0, 0),
+        mavlink.MAVLink_attitude_quaternion_message(1000, nan, 0, 0, 0, nan, 0, 0),
+        mavlink.MAVLink_actuator_control_target_message(0, 0, [nan, inf, -inf, 0.5, 0, 0, 0, 0]),
+    ], 1.0)
+    assert model.tracking.err is None and model.tracking.n == 0  # no NaN in the statistics
+    assert model.attitude.euler_rad is None
+    out = text_of(model)
+    assert "nan" not in out.lower() and "inf" not in out.lower().replace("info", "")
+    assert "0.500" in out

@@ -176,7 +176,11 @@ class MavSource:
                 bad = True
             else:
                 n += 1
-            model.handle(msg, now_s)
+            try:
+                model.handle(msg, now_s)
+            except Exception as e:  # a message the model cannot digest must not stop the dashboard
+                model.bad_data(now_s, f"undigestible {msg.get_type()}: {e}", len(msg.get_msgbuf()))
+                model.link.last_error = f"undigestible {msg.get_type()}: {e}"
         if self.datagrams:
             model.datagram(now_s)
             left = self.parser.buf_len()
