@@ -39,6 +39,10 @@ MPL_MISSING = "matplotlib is not installed (plots are an optional extra: pip ins
 AXES = ("x (north)", "y (east)", "z (down)")
 
 
+class PlotUnavailable(InputError, ImportError):
+    """matplotlib is missing: a bad-input error for the CLI (exit 2) that callers may also catch as ImportError."""
+
+
 @dataclass
 class FlightData:
     """One flight: columns by CSV name (SI units as in the header), run.json contents, a legend label."""
@@ -177,7 +181,7 @@ def _pyplot():
     try:
         import matplotlib
     except ImportError:
-        raise InputError(MPL_MISSING) from None
+        raise PlotUnavailable(MPL_MISSING) from None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

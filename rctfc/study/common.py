@@ -9,6 +9,7 @@ DIVERGED_M after the metrics start: failures are counted and reported, never dro
 from __future__ import annotations
 
 import math
+import struct
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -70,11 +71,37 @@ def attitude_error_rad(quat: np.ndarray, quat_ref: np.ndarray) -> np.ndarray:
     return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
 
 
+def _f32(v: tuple[float, ...]) -> tuple[float, ...]:
+    return struct.unpack(f"{len(v)}f", struct.pack(f"{len(v)}f", *v))
+
+
+class Float32Link:
+    """Controller wrapper: the state rounded to float32, as ATTITUDE_QUATERNION and LOCAL_POSITION_NED carry
+    it over MAVLink (the time stamp is whole milliseconds there; at 1 kHz and below that is exact)."""
+
+    def __init__(self, controller: Any) -> None:
+        self.controller = controller
+
+    def reset(self) -> None:
+        self.controller.reset()
+
+    def update(self, state: Any, ref: Any) -> Any:
+        from rctfc.types import VehicleState
+
+        s = VehicleState(state.t_s, _f32(state.pos_ned_m), _f32(state.vel_ned_m_s), _f32(state.quat),
+                         _f32(state.omega_frd_rad_s))
+        return self.controller.update(s, ref)
+
+
 def fly(
     scenario: Any, name: str, options: dict[str, Any], trajectory: Any, duration_s: float,
     *, rate_hz: int | None = None, t_from_s: float = METRICS_FROM_S, seed: int | None = None,
+    float32_state: bool = True,
 ) -> dict[str, Any]:
-    """One in-process flight -> JSON-ready metrics (SI units; angles in degrees where named _deg)."""
+    """One in-process flight -> JSON-ready metrics (SI units; angles in degrees where named _deg).
+
+    float32_state: the controller sees the state rounded to float32 as over the MAVLink link (default), so
+    that in-process results stand for what the lockstep processes fly; False = exact doubles."""
     from rctfc.closed_loop import run_closed_loop
     from rctfc.control import make_controller
 
@@ -85,6 +112,8 @@ def fly(
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             ctrl = make_controller(name, scenario.nominal, rate, **options)
+        if float32_state:
+            ctrl = Float32Link(ctrl)
         if caught:
             out["warning"] = str(caught[0].message)
         res = run_closed_loop(scenario, ctrl, trajectory, duration_s, t_from_s=t_from_s, control_rate_hz=rate,
