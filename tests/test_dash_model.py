@@ -8,7 +8,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from rich.console import Console
 
 from rctfc.dash.demo import DemoVehicle, decode_packets, px4_custom_mode
-from rctfc.dash.model import TelemetryModel, px4_mode_name
+from rctfc.dash.model import TelemetryModel
+from rctfc.dash.records import px4_mode_name
 from rctfc.dash.view import render, sparkline
 from rctfc.quat import from_euler
 from rctfc.vehicle import VehicleParams
@@ -259,6 +260,7 @@ def test_realtime_factor_of_a_lockstep_vehicle():
 def test_timesync_round_trip_from_request_and_reply():
     model = TelemetryModel()
     gcs, veh = DemoVehicle(sysid=255, compid=190), DemoVehicle(sysid=1, compid=1)
+    deliver(model, veh, [veh.heartbeat()], 9.9)  # locked on vehicle 1: the GCS request still counts
     deliver(model, gcs, [mavlink.MAVLink_timesync_message(0, 123456789)], 10.000)
     deliver(model, veh, [mavlink.MAVLink_timesync_message(5_000_000, 123456789)], 10.004)
     assert abs(model.link.timesync_rtt_s - 0.004) < 1e-9

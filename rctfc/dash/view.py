@@ -14,7 +14,8 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
-from rctfc.dash.model import LANDED_STATES, MAV_AUTOPILOTS, MAV_STATES, MAV_TYPES, SEVERITY, TelemetryModel
+from rctfc.dash.model import TelemetryModel
+from rctfc.dash.records import LANDED_STATES, MAV_AUTOPILOTS, MAV_STATES, MAV_TYPES, SEVERITY
 
 WIDE_COLUMNS = 120
 ROTOR_NAMES = ("front", "left", "back", "right")  # "+" layout, rotors 1..4
