@@ -73,7 +73,11 @@ class UdpLink:
         """Pack `msgs` into one datagram. False if no peer is known yet (udpin before first input)."""
         if self.peer is None:
             return False
-        packets = [m.pack(self.mav) for m in msgs]
+        mav = self.mav
+        packets = []
+        for m in msgs:
+            packets.append(m.pack(mav))
+            mav.seq = (mav.seq + 1) % 256  # pack() does not advance it (MAVLink.send would)
         self.send_bytes(b"".join(packets) if len(packets) > 1 else packets[0])
         if self.tap is not None:
             for p in packets:

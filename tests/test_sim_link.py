@@ -311,3 +311,10 @@ def test_realtime_holds_late_commands_and_counts_them(sim_factory, tmp_path):
     steps = rep["counters"]["steps"]
     assert 0.8 * steps < rep["counters"]["late"] < steps
     assert rep["sim_time_s"] == pytest.approx(rep["wall_time_s"], rel=0.2)  # paced by the wall clock
+
+
+def test_sequence_numbers_advance_per_packet(sim_factory):
+    sim = sim_factory()
+    conn = peer(sim.connect_url)
+    seqs = [recv_until(conn, lambda m: True).get_seq() for _ in range(20)]
+    assert all((b - a) % 256 == 1 for a, b in zip(seqs, seqs[1:], strict=False)), seqs
