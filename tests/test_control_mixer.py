@@ -65,3 +65,34 @@ def test_clipping_sets_flag_counts_and_reports_applied_inputs():
 def test_bad_limits_rejected():
     with pytest.raises(ValueError):
         Mixer(VehicleParams(w_min_rad_s=500.0, w_max_rad_s=400.0))
+
+
+def test_prioritized_keeps_thrust_and_torque_direction_and_sacrifices_yaw():
+    m = Mixer(P, mode="prioritized")
+    w2h = P.hover_w_rad_s**2
+    u1 = 4 * w2h
+    c = m.update(u1, 2e6, 1e6, 5e5)  # roll/pitch far beyond the room around hover, plus yaw
+    assert m.saturated and m.saturation_count == 1
+    u = m.applied
+    assert u == pytest.approx(w2_to_inputs(m.w2), rel=1e-9, abs=1e-3)
+    assert u[0] == pytest.approx(u1, rel=1e-9)  # thrust kept
+    assert u[1] / u[2] == pytest.approx(2.0, rel=1e-9)  # roll/pitch scaled together: same direction
+    assert abs(u[3]) < 1e-3 * u1  # no room left for yaw
+    assert all(P.w2_min - 1e-6 <= w <= P.w2_max + 1e-6 for w in m.w2)
+    assert all(0.0 <= ci <= 1.0 for ci in c)
+    # clip mode on the same request changes the thrust and produces yaw
+    mc = Mixer(P)
+    mc.update(u1, 2e6, 1e6, 5e5)
+    assert abs(mc.applied[0] - u1) > 1e4
+
+
+def test_prioritized_is_exact_when_nothing_saturates():
+    m = Mixer(P, mode="prioritized")
+    req = (1.6e6, 1e4, -2e4, 3e4)
+    m.update(*req)
+    assert not m.saturated and m.applied == pytest.approx(req)
+    m.update(1.6e6, 1e4, -2e4, 1.8e6)  # only yaw too large: clamped, roll/pitch and thrust untouched
+    assert m.saturated
+    assert m.applied[:3] == pytest.approx((1.6e6, 1e4, -2e4), rel=1e-9) and 0 < m.applied[3] < 1.8e6
+    with pytest.raises(ValueError):
+        Mixer(P, mode="airmode")

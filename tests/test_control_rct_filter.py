@@ -127,3 +127,23 @@ def test_matches_eq16_in_a_linear_loop_and_beats_no_rct(form):
     assert max(abs(a - b) for a, b in zip(ref[late], ours[late], strict=True)) < 0.2 * err_ref
     off = simulate_channel(form, paper_eq16=False, rho=0.7, rct=False)
     assert max(abs(x) for x in off[late]) > 10 * err_ours
+
+
+@pytest.mark.parametrize("form", ["rate", "error"])
+def test_first_order_hold_is_exact_for_a_ramp(form):
+    # FOH interpolates the measurement linearly: a ramp from 0 is reproduced exactly.
+    # form rate, e' = t:  v = -p Phi t = -(1 - exp(-g t)(1 + g t));  form error, e = t:  v = -g^2 t exp(-g t)
+    g = 120.0
+    f = RCTFilter(g, RATE, form, hold="foh")
+    for k in range(300):
+        t = k * T
+        v = f.update(t, t)
+        f.set_applied(0.0)
+        want = -phi_step(g, t) if form == "rate" else -(g * g) * t * math.exp(-g * t)
+        assert v == pytest.approx(want, abs=1e-9)
+    z = RCTFilter(g, RATE, form, hold="zoh")
+    errs = []
+    for k in range(300):
+        t = k * T
+        errs.append(abs(z.update(t, t) - (-phi_step(g, t) if form == "rate" else -(g * g) * t * math.exp(-g * t))))
+    assert max(errs) > 1e-3  # the zero-order hold is not exact for a ramp

@@ -21,6 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rctfc.closed_loop import SineReference, run_closed_loop  # noqa: E402
 from rctfc.control import make_controller  # noqa: E402
+from rctfc.control.rct_config import PAPER_EQ16_OPTIONS  # noqa: E402
 from rctfc.errors import RctfcError  # noqa: E402
 from rctfc.types import RefSample, VehicleState  # noqa: E402
 from sim.scenario import load_scenario  # noqa: E402
@@ -66,7 +67,7 @@ def main() -> int:
             cases += [
                 ("rct", "rct (defaults)", {}),
                 ("rct", "rct, RCT off", {"rct_enabled": False}),
-                ("rct", "rct, form rate", {"rct_form": "rate", "ref_rate": "filtered"}),
+                ("rct", "rct, paper eq-16 options", dict(PAPER_EQ16_OPTIONS)),
                 ("rct", "rct, all feed-forwards", {"acc_ff": True, "gyro_ff": True, "ref_rate": "feedforward"}),
             ]
         else:

@@ -27,7 +27,8 @@ class AttitudeControl:
         k_d: Vec3,
         g_tau: Vec3,
         *,
-        form: str = "error",
+        form: str = "rate",
+        hold: str = "zoh",
         rct_enabled: bool = True,
         gyro_ff: bool = False,
     ) -> None:
@@ -37,7 +38,7 @@ class AttitudeControl:
         self._inv_a = tuple(1.0 / a for a in self._a)
         jx, jy, jz = p.jx_kg_m2, p.jy_kg_m2, p.jz_kg_m2
         self._c = ((jy - jz) / jx, (jz - jx) / jy, (jx - jy) / jz)  # -J^-1 w x J w = c * (wy wz, ...)
-        self.filters = tuple(RCTFilter(g, rate_hz, form, rct_enabled) for g in g_tau)
+        self.filters = tuple(RCTFilter(g, rate_hz, form, rct_enabled, hold) for g in g_tau)
         self.set_gains(k_p, k_d)
         self.set_gyro_ff(gyro_ff)
         self.reset()

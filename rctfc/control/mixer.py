@@ -28,10 +28,21 @@ def w2_to_inputs(w2: Rotor4) -> Rotor4:
     return (a + b + c + d, b - d, a - c, a - b + c - d)
 
 
-class Mixer:
-    """u1..u4 -> clipped w_i^2 -> commands c_i in [0, 1]. Nominal parameters only (rotor limits)."""
+MODES = ("clip", "prioritized")
 
-    def __init__(self, nominal: VehicleParams) -> None:
+
+class Mixer:
+    """u1..u4 -> clipped w_i^2 -> commands c_i in [0, 1]. Nominal parameters only (rotor limits).
+
+    mode 'clip': every w_i^2 clipped on its own (NOTES.md); a saturated roll demand then also changes
+    thrust and yaw. mode 'prioritized': first fit the thrust, then scale roll and pitch together (same
+    torque direction) into the room the thrust leaves, then clamp yaw into what is left, so that a
+    saturated axis does not disturb the axes of higher priority (thrust > roll/pitch > yaw)."""
+
+    def __init__(self, nominal: VehicleParams, mode: str = "clip") -> None:
+        if mode not in MODES:
+            raise ValueError(f"mixer mode {mode!r} unknown (allowed: {', '.join(MODES)})")
+        self._prioritized = mode == "prioritized"
         self.set_limits(nominal.w_min_rad_s, nominal.w_max_rad_s)
         self.reset()
 
@@ -45,12 +56,17 @@ class Mixer:
     def reset(self) -> None:
         self.w2: Rotor4 = (0.0, 0.0, 0.0, 0.0)  # last clipped rotor speeds squared
         self.applied: Rotor4 = (0.0, 0.0, 0.0, 0.0)  # inputs (u1..u4) the clipped w^2 produce
-        self.saturated = False  # last cycle clipped at least one rotor
+        self.saturated = False  # last cycle clipped a rotor or reduced an input to fit the limits
         self.saturation_count = 0  # cycles with clipping since reset()
 
     def update(self, u1: float, u2: float, u3: float, u4: float) -> Rotor4:
         """Commands c_i = w_i^2 / w_max^2 for the requested inputs; sets w2, applied, saturated."""
         lo, hi = self._w2_min, self._w2_max
+        reduced = False
+        if self._prioritized:
+            p1, p2, p3, p4 = self._prioritize(u1, u2, u3, u4, lo, hi)
+            reduced = p1 != u1 or p2 != u2 or p3 != u3 or p4 != u4
+            u1, u2, u3, u4 = p1, p2, p3, p4
         s13 = 0.25 * (u1 + u4)
         s24 = 0.25 * (u1 - u4)
         h2 = 0.5 * u2
@@ -74,11 +90,34 @@ class Mixer:
         elif d > hi:
             d, sat = hi, True
         self.w2 = (a, b, c, d)
-        self.saturated = sat
+        self.saturated = sat or reduced
         if sat:
-            self.saturation_count += 1
             self.applied = (a + b + c + d, b - d, a - c, a - b + c - d)
         else:
             self.applied = (u1, u2, u3, u4)
+        if self.saturated:
+            self.saturation_count += 1
         k = self._inv_w2_max
         return (a * k, b * k, c * k, d * k)
+
+    @staticmethod
+    def _prioritize(
+        u1: float, u2: float, u3: float, u4: float, lo: float, hi: float
+    ) -> tuple[float, float, float, float]:
+        """Reduce the inputs so that the inverse of eq (5) stays within [lo, hi] (up to rounding)."""
+        t4 = min(max(0.25 * u1, lo), hi)  # thrust per rotor
+        room = min(t4 - lo, hi - t4)  # symmetric room around it
+        a2, a3 = abs(u2), abs(u3)
+        k = 1.0
+        if 0.5 * a2 > room:
+            k = room / (0.5 * a2)
+        if 0.5 * a3 > room:
+            k = min(k, room / (0.5 * a3))
+        u2 *= k
+        u3 *= k
+        h2, h3 = 0.5 * abs(u2), 0.5 * abs(u3)
+        # yaw: rotors 1, 3 get +u4/4 (around t4 +- u3/2), rotors 2, 4 get -u4/4 (around t4 +- u2/2)
+        y_hi = 4.0 * min(hi - t4 - h3, t4 - h2 - lo)
+        y_lo = -4.0 * min(hi - t4 - h2, t4 - h3 - lo)
+        u4 = min(max(u4, y_lo), y_hi) if y_hi >= y_lo else 0.0
+        return 4.0 * t4, u2, u3, u4

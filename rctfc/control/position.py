@@ -29,12 +29,13 @@ class PositionControl:
         k_d: Vec3,
         g_p: Vec3,
         *,
-        form: str = "error",
+        form: str = "rate",
+        hold: str = "zoh",
         rct_enabled: bool = True,
         gravity_ff: bool = True,
         acc_ff: bool = False,
         r33_floor: float = 0.5,
-        xy_model: str = "reference",
+        xy_model: str = "measured",
     ) -> None:
         m = nominal.mass_kg
         self._a_xy = 2.0 / m  # a_f1 = a_f2
@@ -43,7 +44,7 @@ class PositionControl:
         self._g = nominal.g_m_s2
         # floor on f_T in eq 26's division: the rotors' minimum thrust, at least 5 % of the weight
         self._f_t_min = max(4.0 * nominal.k_fw_n_s2 * nominal.w2_min, 0.05 * m * nominal.g_m_s2)
-        self.filters = tuple(RCTFilter(g, rate_hz, form, rct_enabled) for g in g_p)
+        self.filters = tuple(RCTFilter(g, rate_hz, form, rct_enabled, hold) for g in g_p)
         self.set_gains(k_p, k_d)
         self.set_feedforward(gravity_ff, acc_ff)
         self.set_r33_floor(r33_floor)

@@ -22,7 +22,7 @@ from rctfc.control.desired_attitude import DesiredAttitude, DesiredRate
 from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
 from rctfc.control.rct_config import RCTConfig
-from rctfc.control.stability import ChannelIssue, check_channels
+from rctfc.control.stability import ChannelIssue, LoopModel, check_channels
 from rctfc.errors import InputError
 from rctfc.types import ControlOutput, RefSample, VehicleState
 from rctfc.vehicle import VehicleParams
@@ -50,16 +50,17 @@ class RCTController:
         akp, akd = cfg.attitude_gains()
         self.stability_issues = self._check_stability(cfg, rate)
         self.position = PositionControl(
-            nominal, rate, pkp, pkd, cfg.g_p, form=cfg.rct_form, rct_enabled=cfg.rct_enabled,
-            gravity_ff=cfg.gravity_ff, acc_ff=cfg.acc_ff, r33_floor=cfg.r33_floor, xy_model=cfg.xy_model,
+            nominal, rate, pkp, pkd, cfg.g_p, form=cfg.rct_form, hold=cfg.rct_hold,
+            rct_enabled=cfg.rct_enabled, gravity_ff=cfg.gravity_ff, acc_ff=cfg.acc_ff, r33_floor=cfg.r33_floor,
+            xy_model=cfg.xy_model,
         )
         self.desired = DesiredAttitude(math.radians(cfg.tilt_max_deg))
         self.desired_rate = DesiredRate(cfg.ref_rate, rate, cfg.ref_rate_tau_s, nominal.g_m_s2)
         self.attitude = AttitudeControl(
-            nominal, rate, akp, akd, cfg.g_tau, form=cfg.rct_form, rct_enabled=cfg.rct_enabled,
-            gyro_ff=cfg.gyro_ff,
+            nominal, rate, akp, akd, cfg.g_tau, form=cfg.rct_form, hold=cfg.rct_hold,
+            rct_enabled=cfg.rct_enabled, gyro_ff=cfg.gyro_ff,
         )
-        self.mixer = Mixer(nominal)
+        self.mixer = Mixer(nominal, cfg.mixer)
 
     @staticmethod
     def _check_stability(cfg: RCTConfig, rate: float) -> list[ChannelIssue]:
@@ -67,14 +68,15 @@ class RCTController:
         akp, akd = cfg.attitude_gains()
         chans = [(f"g_p[{a}]", cfg.g_p[i], pkp[i], pkd[i]) for i, a in enumerate("xyz")]
         chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz")]
-        issues = check_channels(
-            chans, rate, cfg.stability_rho, cfg.stability_delay_steps, cfg.rct_form, cfg.rct_enabled
+        model = LoopModel(
+            cfg.rct_form, cfg.rct_hold, cfg.stability_rho, cfg.stability_delay_steps, cfg.rct_enabled
         )
+        issues = check_channels(chans, rate, model)
         if issues:
             lo, hi = cfg.stability_rho
             msg = (
-                f"rct: discretised loop unstable at {rate:g} Hz (ZOH, form {cfg.rct_form}, true/nominal gain "
-                f"{lo:g}..{hi:g}, delay {cfg.stability_delay_steps}): "
+                f"rct: discretised loop unstable at {rate:g} Hz (form {cfg.rct_form}, hold {cfg.rct_hold}, "
+                f"true/nominal gain {lo:g}..{hi:g}, delay {cfg.stability_delay_steps}): "
                 + "; ".join(i.describe() for i in issues)
                 + " (option on_unstable=warn flies anyway)"
             )

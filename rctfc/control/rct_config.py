@@ -15,9 +15,18 @@ from rctfc.quat import Vec3
 
 GAIN_READINGS = ("swapped", "literal")
 RCT_FORMS = ("rate", "error")
+RCT_HOLDS = ("zoh", "foh")
 REF_RATE_MODES = ("zero", "filtered", "feedforward")
 XY_MODELS = ("reference", "measured")
 ON_UNSTABLE = ("error", "warn")
+MIXER_MODES = ("clip", "prioritized")
+
+
+# The realisation closest to the paper's text: eq (16) from the error alone, q^r in the x/y model,
+# w_b^r left to the RCT. Tracks the paper's sine best, but is fragile (see RCTConfig.rct_form).
+PAPER_EQ16_OPTIONS: dict[str, str] = {
+    "rct_form": "error", "xy_model": "reference", "ref_rate": "zero", "mixer": "clip",
+}
 
 
 def _f(default: Any, help_text: str, choices: tuple[str, ...] = ()) -> Any:
@@ -43,27 +52,43 @@ class RCTConfig:
     g_tau: Vec3 = _f((500.0, 500.0, 100.0), "RCT filter bandwidths g_tau x, y, z (rad/s), eq 31")
     rct_enabled: bool = _f(True, "robust compensators on (False: v = 0, the paper's 'without RCT')")
     rct_form: str = _f(
-        "error",
-        "Delta estimate of the RCT filters: 'error' (default) = from the error and the applied input, eq 16 "
-        "with anti-windup, absorbs the motion of q^r; 'rate' = from the measured error rate and the applied "
-        "input, 25x less noise gain at g = 500 but needs ref_rate=filtered (or xy_model=measured) to fly",
+        "rate",
+        "Delta estimate of the RCT filters: 'rate' (default) = from the measured error rate and the applied "
+        "input; 'error' = from the error alone and the applied input (eq 16 with anti-windup: gain g^2 on "
+        "the error, absorbs the motion of q^r, but limit-cycles after a 10 cm step, see docs)",
         RCT_FORMS,
+    )
+    rct_hold: str = _f(
+        "zoh",
+        "discretisation of the RCT filters' measurement chain: 'zoh' (zero-order hold, default) or 'foh' "
+        "(first-order hold: the error is interpolated linearly between samples; removes a slow mode of "
+        "form 'error' and tolerates lower rates). The applied input is always zero-order held",
+        RCT_HOLDS,
     )
     gravity_ff: bool = _f(True, "feed nominal gravity forward in eq 13 (NOTES decision 3)")
     acc_ff: bool = _f(False, "feed the reference acceleration forward in eqs 13, 26 (extension)")
     gyro_ff: bool = _f(False, "feed the gyroscopic term J^-1 w x J w forward in eq 29 (extension)")
     ref_rate: str = _f(
-        "zero",
-        "desired body rate w_b^r and its derivative: 'zero' (the RCT absorbs them), 'filtered' "
-        "(filtered derivative of q^r), 'feedforward' (from the reference jerk and snap)",
+        "filtered",
+        "desired body rate w_b^r and its derivative (NOTES decision 6): 'filtered' (default, filtered "
+        "derivatives of q^r), 'feedforward' (from the reference's acceleration, jerk and snap, ignores the "
+        "feedback part of q^r), 'zero' (left to the RCT: only works with rct_form=error)",
         REF_RATE_MODES,
     )
     ref_rate_tau_s: float = _f(0.02, "time constant of the 'filtered' w_b^r derivative (s)")
     xy_model: str = _f(
-        "reference",
-        "attitude in the nominal x/y model the RCT compares against: 'reference' (q^r: attitude lag "
-        "counts as Delta, as eq 16 implies) or 'measured' (q, as eq 25 is written)",
+        "measured",
+        "attitude in the nominal x/y model (eq 25) the RCT compares against: 'measured' (default, q as eq 25 "
+        "is written) or 'reference' (q^r: the attitude lag counts as Delta, as eq 16 implies; unstable "
+        "with rct_form=rate)",
         XY_MODELS,
+    )
+    mixer: str = _f(
+        "prioritized",
+        "rotor saturation: 'prioritized' (default: thrust first, then roll/pitch scaled together, then yaw, "
+        "then clip) or 'clip' (each w_i^2 clipped on its own, NOTES; a saturated roll then also moves "
+        "thrust and yaw)",
+        MIXER_MODES,
     )
     tilt_max_deg: float = _f(35.0, "limit on the desired tilt from u_p1, u_p2 (deg); not in the paper")
     r33_floor: float = _f(0.5, "floor on (1-2q1^2-2q2^2) in eq 13 (cos of 60 deg); not in the paper")

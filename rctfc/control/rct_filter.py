@@ -18,10 +18,11 @@ Realisation: two copies of the chain g/(p+g) -> g/(p+g), one driven by w and one
 Discretised exactly under a zero-order hold at the control period T (a = exp(-g T)):
     X1+ = a X1 + (1 - a) x,   X2+ = g T a X1 + a X2 + (1 - a - g T a) x.
 Form "rate" has no direct feedthrough (v_k depends on inputs up to k-1); form "error" feeds e_k through
-with gain -g^2 (like eq 16, whose high-frequency gain is g^2). Form "error" is the default: it is the
-paper's eq (16), and in the attitude channel it absorbs the motion of q^r (e_q' differs from the
-measured e_w when w_b^r is unknown), which form "rate" does not. Form "rate" amplifies sensor noise
-g times less. Discrete-time limits of both forms: stability.py.
+with gain -g^2 (like eq 16, whose high-frequency gain is g^2). Form "rate" is the default: it amplifies
+sensor noise g times less, and in the full loop form "error" (which also absorbs the motion of q^r)
+falls into a limit cycle after small perturbations (a 10 cm step, a 1 deg initial tilt). Optional
+first-order hold on the measurement chain (hold="foh"): the measurement is interpolated linearly between
+samples, which is exact for e' of a double integrator under ZOH. Discrete-time limits: stability.py.
 """
 
 from __future__ import annotations
@@ -29,15 +30,21 @@ from __future__ import annotations
 import math
 
 FORMS = ("rate", "error")
+HOLDS = ("zoh", "foh")
 
 
 class RCTFilter:
     """One channel's compensator. Per cycle: v = update(e, e_rate), then set_applied(w) once the
     applied input is known. Units: e in the channel's unit (m or rad), e_rate per second, w per s^2."""
 
-    def __init__(self, g_rad_s: float, rate_hz: float, form: str = "error", enabled: bool = True) -> None:
+    def __init__(
+        self, g_rad_s: float, rate_hz: float, form: str = "rate", enabled: bool = True, hold: str = "zoh"
+    ) -> None:
         if form not in FORMS:
             raise ValueError(f"RCT filter form {form!r} unknown (allowed: {', '.join(FORMS)})")
+        if hold not in HOLDS:
+            raise ValueError(f"RCT filter hold {hold!r} unknown (allowed: {', '.join(HOLDS)})")
+        self._foh = hold == "foh"
         if not (math.isfinite(rate_hz) and rate_hz > 0.0):
             raise ValueError(f"rate_hz must be a finite number > 0, got {rate_hz!r}")
         self._dt = 1.0 / rate_hz
@@ -58,6 +65,15 @@ class RCTFilter:
         self._b1 = 1.0 - a  # input to X1
         self._c21 = gt * a  # X1 to X2
         self._b2 = 1.0 - a - gt * a  # input to X2
+        # measurement chain: ZOH, or first-order hold (input linear between samples), x+ = .. + m1 x_k + n1 x_k+1
+        if self._foh:
+            # int_0^T exp(A s) B (1 - s/T) ds  and  int_0^T exp(A s) B s/T ds  for the chain
+            i1 = (1.0 - a * (1.0 + gt)) / gt  # (1/T) int g s exp(-g s) ds
+            i2 = (2.0 - a * (2.0 + 2.0 * gt + gt * gt)) / gt  # (1/T) int g^2 s^2 exp(-g s) ds
+            self._n1, self._n2 = self._b1 - i1, self._b2 - i2  # weights of the new sample
+            self._m1, self._m2 = i1, i2  # weights of the previous sample
+        else:
+            self._m1, self._m2, self._n1, self._n2 = self._b1, self._b2, 0.0, 0.0
 
     def set_enabled(self, enabled: bool) -> None:
         """RCT on/off (off: v = 0, the paper's comparison). Switching on starts from a fresh state."""
@@ -89,12 +105,12 @@ class RCTFilter:
         x = e_rate if self._rate_form else e
         a = self._a
         if self._primed:
-            b1, c21, b2 = self._b1, self._c21, self._b2
+            c21 = self._c21
             w, xp, w1, r1 = self._w, self._x, self._w1, self._r1
-            self._w1 = a * w1 + b1 * w
-            self._w2 = c21 * w1 + a * self._w2 + b2 * w
-            self._r1 = a * r1 + b1 * xp
-            self._r2 = c21 * r1 + a * self._r2 + b2 * xp
+            self._w1 = a * w1 + self._b1 * w
+            self._w2 = c21 * w1 + a * self._w2 + self._b2 * w
+            self._r1 = a * r1 + self._m1 * xp + self._n1 * x
+            self._r2 = c21 * r1 + a * self._r2 + self._m2 * xp + self._n2 * x
         else:
             # start the measurement chain in steady state, so that v starts at 0 (no kick from e(0))
             self._r1 = self._r2 = x

@@ -1,0 +1,153 @@
+"""In-process closed loop on the real plant (sim.plant) and the paper scenario (sim/scenarios/paper.yaml)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from rctfc.closed_loop import SineReference, run_closed_loop, septic_blend
+from rctfc.control import make_controller
+from rctfc.control.rct_config import PAPER_EQ16_OPTIONS
+from rctfc.errors import InputError
+from rctfc.quat import from_euler
+from rctfc.types import ControlOutput, RefSample, VehicleState
+from sim.plant import InitialState
+from sim.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_scenario("paper")
+
+
+def test_sine_reference_starts_at_rest_and_is_consistent():
+    ref = SineReference()
+    s0 = ref.sample(0.0)
+    for v in (s0.pos, s0.vel, s0.acc, s0.jerk):
+        assert v == (0.0, 0.0, 0.0)
+    h = 1e-5
+    for t in (0.7, 2.0, 3.9, 4.5, 12.0):
+        a, b, c = ref.sample(t - h), ref.sample(t), ref.sample(t + h)
+        for lo, mid, hi in (("pos", "vel", "pos"), ("vel", "acc", "vel"), ("acc", "jerk", "acc"),
+                            ("jerk", "snap", "jerk")):
+            fd = [(x - y) / (2 * h) for x, y in zip(getattr(c, lo), getattr(a, hi), strict=True)]
+            assert getattr(b, mid) == pytest.approx(fd, abs=1e-5)
+    assert ref.sample(10.0).pos == pytest.approx((math.sin(10.0),) * 3)  # the ramp is over
+    assert septic_blend(0.5)[0] == pytest.approx(0.5)
+
+
+class Scripted:
+    """A test controller: records the states it is given and plays a fixed command sequence."""
+
+    def __init__(self, cmds):
+        self.cmds, self.seen, self.k = cmds, [], 0
+
+    def reset(self):
+        self.seen, self.k = [], 0
+
+    def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
+        self.seen.append(state.t_s)
+        c = self.cmds[self.k % len(self.cmds)]
+        self.k += 1
+        return ControlOutput(c)
+
+
+def test_exchange_semantics_match_a_hand_written_lockstep_loop(paper):
+    h = paper.nominal.hover_w_rad_s**2 / paper.nominal.w2_max
+    cmds = [(h * 1.02, h * 0.99, h * 1.0, h * 1.01), (h * 0.98, h * 1.0, h * 1.03, h * 0.99)]
+    ctl = Scripted(cmds)
+    res = run_closed_loop(paper, ctl, SineReference(), 0.2, control_rate_hz=250, physics_rate_hz=1000)
+    assert len(res.t) == 50 and ctl.seen == pytest.approx([k / 250 for k in range(50)], abs=1e-9)
+    plant = paper.make_plant()
+    for k in range(50):
+        assert res.pos[k] == pytest.approx(plant.pos, abs=1e-12)  # state at t_k, before command k
+        plant.command_rotors(cmds[k % 2])  # command k is held over [t_k, t_k+1)
+        for _ in range(4):
+            plant.step(1e-3)
+    assert res.rotor_cmd[1] == pytest.approx(cmds[1])
+
+
+def test_bad_rates_are_rejected(paper):
+    c = make_controller("rct", paper.nominal, 1000.0)
+    with pytest.raises(InputError, match="multiple"):
+        run_closed_loop(paper, c, SineReference(), 1.0, control_rate_hz=300, physics_rate_hz=1000)
+    with pytest.raises(InputError, match="duration"):
+        run_closed_loop(paper, c, SineReference(), -1.0)
+
+
+@pytest.fixture(scope="module")
+def paper_runs(paper):
+    out = {}
+    for label, opts in (("on", {}), ("off", {"rct_enabled": False}), ("literal", {"gain_reading": "literal"}),
+                        ("literal_off", {"gain_reading": "literal", "rct_enabled": False})):
+        c = make_controller("rct", paper.nominal, paper.control_rate_hz, **opts)
+        out[label] = run_closed_loop(paper, c, SineReference(), 30.0, t_from_s=5.0)
+    return out
+
+
+def test_paper_scenario_rct_on_tracks_within_a_few_cm(paper_runs):
+    r = paper_runs["on"]
+    assert r.crashed is None and len(r.t) == 30000
+    assert all(x < 0.04 for x in r.rms_m), r.rms_m  # measured: about 2.2, 2.2, 0.2 cm
+    assert all(x < 0.06 for x in r.max_m), r.max_m
+    assert r.saturation_fraction < 0.01
+
+
+def test_paper_scenario_rct_off_is_clearly_worse(paper_runs):
+    on, off = paper_runs["on"], paper_runs["off"]
+    assert off.crashed is None
+    for axis in range(3):
+        assert off.rms_m[axis] > 10 * on.rms_m[axis], (off.rms_m, on.rms_m)
+    assert min(off.rms_m[:2]) > 0.2  # the 1.4x mass and the disturbances, uncompensated
+
+
+def test_both_gain_readings_fly(paper_runs):
+    lit = paper_runs["literal"]
+    assert lit.crashed is None
+    assert all(x < 0.1 for x in lit.rms_m), lit.rms_m  # measured: about 4.7, 4.7, 0.2 cm
+    assert paper_runs["literal_off"].rms_m[0] > 5 * lit.rms_m[0]
+
+
+class Step:
+    duration_s = 15.0
+
+    def sample(self, t_s: float) -> RefSample:
+        return RefSample(pos=(1.0 if t_s >= 1.0 else 0.0, 0.0, 0.0))
+
+
+def test_defaults_recover_from_a_step_and_an_initial_tilt_where_the_eq16_variant_limit_cycles(paper):
+    tilted = dataclasses.replace(paper, initial=InitialState(quat=from_euler(math.radians(10), math.radians(5), 0)))
+    hold = SineReference(amplitude_m=(0.0, 0.0, 0.0), duration_s=15.0)
+    for scen, traj in ((paper, Step()), (tilted, hold)):
+        ok = run_closed_loop(scen, make_controller("rct", paper.nominal, 1000.0), traj, 15.0, t_from_s=10.0)
+        assert ok.crashed is None and max(ok.max_m) < 0.05, ok.max_m
+        eq16 = make_controller("rct", paper.nominal, 1000.0, **PAPER_EQ16_OPTIONS)
+        bad = run_closed_loop(scen, eq16, traj, 15.0, t_from_s=10.0)
+        assert bad.crashed is not None or max(bad.max_m) > 0.5  # sustained limit cycle
+
+
+def test_stability_check_prediction_holds_in_the_nonlinear_loop(paper):
+    """Roll/pitch input gain 2x nominal (J halved): the check refuses 250 Hz and accepts 1 kHz; forced
+    to 250 Hz the real loop buzzes against the rotor limits, at 1 kHz it does not."""
+    scen = paper.with_uncertainty(jx_kg_m2=0.5, jy_kg_m2=0.5)
+    with pytest.raises(InputError):
+        make_controller("rct", paper.nominal, 250.0)
+    with pytest.warns(RuntimeWarning):
+        c250 = make_controller("rct", paper.nominal, 250.0, on_unstable="warn")
+    r250 = run_closed_loop(scen, c250, SineReference(), 8.0, control_rate_hz=250, physics_rate_hz=1000)
+    r1k = run_closed_loop(scen, make_controller("rct", paper.nominal, 1000.0), SineReference(), 8.0)
+    late = r250.t >= 3.0
+    assert np.mean(r250.saturated[late]) > 0.2
+    assert np.mean(r1k.saturated[r1k.t >= 3.0]) == 0.0
+    assert np.std(np.diff(r250.rotor_cmd[late, 1])) > 20 * np.std(np.diff(r1k.rotor_cmd[r1k.t >= 3.0, 1]))
+
+
+def test_physics_substeps(paper):
+    c = make_controller("rct", paper.nominal, 1000.0)
+    a = run_closed_loop(paper, c, SineReference(), 8.0, physics_rate_hz=1000)
+    b = run_closed_loop(paper, c, SineReference(), 8.0, physics_rate_hz=4000)
+    assert len(a.t) == len(b.t) == 8000
+    assert np.max(np.abs(a.pos - b.pos)) < 1e-3  # RK4 at 1 kHz is already converged

@@ -1,0 +1,97 @@
+"""Discrete-time stability check (stability.py) and its use by the controller constructor."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import pytest
+
+from rctfc.control import make_controller
+from rctfc.control.rct_filter import RCTFilter
+from rctfc.control.stability import (
+    LoopModel,
+    is_stable,
+    loop_matrix,
+    max_stable_g,
+    min_rate_hz,
+    recommend_g,
+    worst_radius,
+)
+from rctfc.errors import InputError
+from rctfc.vehicle import VehicleParams
+
+KP, KD = 100.0, 20.0  # roll/pitch, swapped reading
+
+
+@pytest.mark.parametrize("form", ["rate", "error"])
+def test_paper_gain_at_1khz_ok_at_250hz_unstable(form):
+    m = LoopModel(form=form)
+    assert is_stable(500.0, KP, KD, 1000.0, m)
+    assert not is_stable(500.0, KP, KD, 250.0, m)
+
+
+def test_error_form_reproduces_the_rules_of_thumb_of_the_notes():
+    # ZOH: g T < ~1.37 at rho = 1; with one sample of delay g T < ~0.78 (NOTES.md)
+    g = max_stable_g(KP, KD, 1000.0, LoopModel("error", rho_range=(1.0, 1.0)))
+    assert 1.3 < g / 1000.0 < 1.5
+    g1 = max_stable_g(KP, KD, 1000.0, LoopModel("error", rho_range=(1.0, 1.0), delay_steps=1))
+    assert 0.7 < g1 / 1000.0 < 0.85
+
+
+def test_model_matches_a_simulation_of_the_real_filter():
+    """The linear model is the loop that RCTFilter really closes: same growth or decay."""
+    for rate, rho in ((250.0, 2.0), (250.0, 1.0), (1000.0, 2.0)):
+        f = RCTFilter(500.0, rate, "rate")
+        e, ed, t = 0.01, 0.0, 1.0 / rate
+        peak_late = 0.0
+        for k in range(int(4 * rate)):
+            w = -KP * e - KD * ed + f.update(e, ed)
+            f.set_applied(w)
+            e, ed = e + t * ed + 0.5 * t * t * rho * w, ed + t * rho * w  # exact for a held input
+            if k > 3 * rate:
+                peak_late = max(peak_late, abs(e))
+        radius = worst_radius(500.0, KP, KD, rate, LoopModel("rate", rho_range=(rho, rho)))
+        assert (peak_late > 1.0) == (radius > 1.0), (rate, rho, radius, peak_late)
+
+
+def test_recommended_gain_and_rate_are_stable():
+    m = LoopModel()
+    g = recommend_g(KP, KD, 250.0, m)
+    assert 50.0 < g < 500.0
+    assert is_stable(g, KP, KD, 250.0, m)
+    assert all(is_stable(x, KP, KD, 250.0, m) for x in (0.25 * g, 0.5 * g, g))
+    r = min_rate_hz(500.0, KP, KD, m)
+    assert r is not None and 250.0 < r < 1000.0
+    assert is_stable(500.0, KP, KD, r, m) and is_stable(500.0, KP, KD, 2 * r, m)
+    assert not is_stable(500.0, KP, KD, 0.9 * r, m)
+
+
+def test_pd_loop_alone_and_delay_state():
+    m = LoopModel(rct=False)
+    assert is_stable(500.0, KP, KD, 250.0, m)  # v = 0: the PD loop is fine at 250 Hz
+    assert loop_matrix(500.0, KP, KD, 1000.0, 1.0, LoopModel(delay_steps=2)).shape == (8, 8)
+
+
+def test_constructor_refuses_or_warns():
+    p = VehicleParams()
+    make_controller("rct", p, 1000.0)  # the paper's gains at 1 kHz: fine
+    with pytest.raises(InputError) as e:
+        make_controller("rct", p, 250.0)
+    msg = str(e.value)
+    assert "g_tau[x] = 500" in msg and "250 Hz" in msg and "on_unstable" in msg and "\n" not in msg
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        c = make_controller("rct", p, 250.0, on_unstable="warn")
+    assert any("unstable" in str(x.message) for x in w)
+    assert {i.channel for i in c.stability_issues} >= {"g_tau[x]", "g_tau[y]"}
+    rec = next(i.recommended_g for i in c.stability_issues if i.channel == "g_tau[x]")
+    make_controller("rct", p, 250.0, g_tau=(rec, rec, 100.0))  # the recommendation is accepted
+    # RCT off: only the PD loops are checked
+    make_controller("rct", p, 250.0, rct_enabled=False)
+
+
+def test_zoh_error_form_needs_about_515_hz_for_g_500():
+    r = min_rate_hz(500.0, KP, KD, LoopModel("error"))
+    assert r is not None and 450.0 < r < 600.0
+    assert math.isfinite(r)
