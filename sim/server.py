@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 
 from rctfc.link import Link, open_link
-from sim import telemetry
+from sim import services, telemetry
 from sim.autopilot import (
     ARM_FORCE_MAGIC,
     MAV_RESULT_ACCEPTED,
@@ -35,11 +35,13 @@ from sim.autopilot import (
     FailsafeConfig,
     check_actuator_command,
 )
+from sim.services import as_int
 from sim.streams import StreamSchedule
 
 LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC", "PING",
-              "REQUEST_DATA_STREAM", "SET_MESSAGE_INTERVAL"}
+              "REQUEST_DATA_STREAM", "SET_MESSAGE_INTERVAL", *services.HANDLED}
 MSG_AUTOPILOT_VERSION = 148
+MSG_HOME_POSITION = 242
 
 
 @dataclass
@@ -227,12 +229,11 @@ class SimServer:
         if not out.peer_seen:
             out.peer_seen = True
             out.link.send(telemetry.heartbeat(out.link.mav, self.autopilot))
-        if mtype == "COMMAND_LONG":
+        if mtype in ("COMMAND_LONG", "COMMAND_INT"):
             self._on_command(out, m)
-        elif mtype == "COMMAND_INT":
-            if m.target_system in (0, self.options.system_id):
-                out.link.send(out.link.mav.command_ack_encode(m.command, MAV_RESULT_UNSUPPORTED, 0, 0,
-                                                              m.get_srcSystem(), m.get_srcComponent()))
+        elif mtype in services.HANDLED:
+            if self._for_us(m) and (replies := services.answer(m, out.link.mav, self.autopilot)):
+                out.link.send(*replies)
         elif mtype == "TIMESYNC":
             if m.tc1 == 0:
                 now_ns = time.monotonic_ns() - int(self._t0_wall * 1e9)
@@ -268,36 +269,56 @@ class SimServer:
     def _free_running_now(self) -> bool:
         return self.autopilot.armed and time.monotonic() - self._last_valid_wall > self.options.link_timeout_s
 
+    def _for_us(self, m) -> bool:
+        return m.target_system in (0, self.options.system_id) and m.target_component in (0, 1)
+
     def _on_command(self, out: Output, m) -> None:
-        if m.target_system not in (0, self.options.system_id) or m.target_component not in (0, 1):
+        """COMMAND_LONG or COMMAND_INT (same dispatch; every command addressed to us is ACKed)."""
+        if not self._for_us(m):
             return
         ap, p = self.autopilot, self.plant
         cmd = m.command
+        p1, p2, p3 = services.command_params(m)[:3]
+        before = (ap.armed, ap.custom_mode)
         result = MAV_RESULT_UNSUPPORTED
         extra = None
-        if cmd == 400:  # MAV_CMD_COMPONENT_ARM_DISARM
-            result = ap.arm(m.param1 > 0.5, round(m.param2) == ARM_FORCE_MAGIC, self.t_s, p.on_ground, p.pos)
+        if cmd == 400:  # MAV_CMD_COMPONENT_ARM_DISARM: param1 1 arm / 0 disarm, param2 force magic
+            result = ap.arm(p1 > 0.5, p2 == ARM_FORCE_MAGIC, self.t_s, p.on_ground, p.pos) if math.isfinite(p1) \
+                else MAV_RESULT_DENIED
             if result == MAV_RESULT_ACCEPTED and ap.armed:
                 self._last_valid_wall = time.monotonic()
-        elif cmd == 176:  # MAV_CMD_DO_SET_MODE
-            if int(m.param1) & 1:
-                result = ap.set_mode(int(m.param2), int(m.param3), self.t_s, p.pos)
+        elif cmd == 176:  # MAV_CMD_DO_SET_MODE: base mode (custom flag), PX4 main mode, sub mode
+            base, main = as_int(p1, 0, 255), as_int(p2, 0, 255)
+            if base is not None and base & 1 and main is not None:
+                result = ap.set_mode(main, as_int(p3, 0, 255) or 0, self.t_s, p.pos)
                 self._last_valid_wall = time.monotonic()
             else:
                 result = MAV_RESULT_DENIED
         elif cmd == 21:  # MAV_CMD_NAV_LAND
             result = ap.set_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LAND, self.t_s, p.pos)
-        elif cmd == 511:  # MAV_CMD_SET_MESSAGE_INTERVAL
-            ok = out.streams.set_interval_us(m.param1, m.param2)
-            result = MAV_RESULT_ACCEPTED if ok else MAV_RESULT_UNSUPPORTED
-        elif cmd == 510:  # MAV_CMD_GET_MESSAGE_INTERVAL
-            extra = out.link.mav.message_interval_encode(int(m.param1), out.streams.interval_us(m.param1))
-            result = MAV_RESULT_ACCEPTED
-        elif cmd in (512, 520):  # MAV_CMD_REQUEST_MESSAGE, MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES
-            extra, result = self._requested(out, MSG_AUTOPILOT_VERSION if cmd == 520 else int(m.param1))
+        elif cmd in (510, 511, 512, 520):
+            msg_id = MSG_AUTOPILOT_VERSION if cmd == 520 else as_int(p1, 0, 0xFFFF)
+            if msg_id is None:
+                result = MAV_RESULT_DENIED
+            elif cmd == 511:  # MAV_CMD_SET_MESSAGE_INTERVAL
+                if not math.isfinite(p2):
+                    result = MAV_RESULT_DENIED
+                else:
+                    ok = out.streams.set_interval_us(msg_id, p2)
+                    result = MAV_RESULT_ACCEPTED if ok else MAV_RESULT_UNSUPPORTED
+            elif cmd == 510:  # MAV_CMD_GET_MESSAGE_INTERVAL
+                extra = out.link.mav.message_interval_encode(msg_id, out.streams.interval_us(msg_id))
+                result = MAV_RESULT_ACCEPTED
+            else:  # MAV_CMD_REQUEST_MESSAGE, MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES
+                extra, result = self._requested(out, msg_id)
+        elif cmd == 410:  # MAV_CMD_GET_HOME_POSITION (deprecated; MAVProxy still sends it)
+            extra, result = self._requested(out, MSG_HOME_POSITION)
         out.link.send(out.link.mav.command_ack_encode(cmd, result, 0, 0, m.get_srcSystem(), m.get_srcComponent()))
         if extra is not None:
             out.link.send(extra)
+        if (ap.armed, ap.custom_mode) != before:  # clients show arming and modes from HEARTBEAT: tell them now
+            for o in self.outputs:
+                o.link.send(telemetry.heartbeat(o.link.mav, ap))
         if ap.messages:
             self._flush_statustexts()
 

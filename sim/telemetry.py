@@ -19,8 +19,10 @@ MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
 MAV_MODE_FLAG_SAFETY_ARMED = 128
 MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL, MAV_STATE_EMERGENCY = 3, 4, 5, 6
 MAV_LANDED_STATE_ON_GROUND, MAV_LANDED_STATE_IN_AIR = 1, 2
-CAPABILITIES = 8192 | 8  # MAV_PROTOCOL_CAPABILITY_MAVLINK2 | COMMAND_INT
+CAPABILITIES = 8192 | 8 | 4  # MAV_PROTOCOL_CAPABILITY_MAVLINK2 | COMMAND_INT | MISSION_INT
 SENSORS = 0b111 | (1 << 5) | (1 << 15)  # gyro, accel, mag, GPS, motor outputs
+PREARM_CHECK = 1 << 28  # MAV_SYS_STATUS_PREARM_CHECK: healthy = armable (MAVSDK's health.is_armable)
+GEOFENCE = 1 << 20  # no geofence (not present), never breached: healthy (MAVProxy reads 0 as a breach)
 
 
 @dataclass(frozen=True)
@@ -74,7 +76,10 @@ def build(name: str, mav, s: VehicleState, t_ms: int, t_us: int, autopilot, plan
         return mav.actuator_control_target_encode(t_us, 0, list(applied) + [0.0] * 4)
     if name == "SYS_STATUS":
         rejected = sum(v for k, v in counters.items() if k.startswith("rejected"))
-        return mav.sys_status_encode(SENSORS, SENSORS, SENSORS, 0, 16000, -1, -1, 0, rejected, 0, 0, 0, 0)
+        armable = autopilot.armed or autopilot.crash_reason is None
+        health = SENSORS | GEOFENCE | (PREARM_CHECK if armable else 0)
+        present = SENSORS | PREARM_CHECK
+        return mav.sys_status_encode(present, present, health, 0, 16000, -1, -1, 0, min(rejected, 0xFFFF), 0, 0, 0, 0)
     if name == "EXTENDED_SYS_STATE":
         landed = MAV_LANDED_STATE_ON_GROUND if plant.on_ground else MAV_LANDED_STATE_IN_AIR
         return mav.extended_sys_state_encode(0, landed)
