@@ -81,8 +81,11 @@ def test_bad_rates_are_rejected(paper):
 @pytest.fixture(scope="module")
 def paper_runs(paper):
     out = {}
-    for label, opts in (("on", {}), ("off", {"rct_enabled": False}), ("literal", {"gain_reading": "literal"}),
-                        ("literal_off", {"gain_reading": "literal", "rct_enabled": False})):
+    # the literal reading's 0.2 rad/s attitude pole needs w_b^r to follow all of q^r: ref_rate filtered
+    literal = {"gain_reading": "literal", "ref_rate": "filtered"}
+    for label, opts in (("on", {}), ("off", {"rct_enabled": False}), ("swapped_filtered", {"ref_rate": "filtered"}),
+                        ("literal", literal), ("literal_off", dict(literal, rct_enabled=False)),
+                        ("literal_eq16", dict(PAPER_EQ16_OPTIONS, gain_reading="literal"))):
         c = make_controller("rct", paper.nominal, paper.control_rate_hz, **opts)
         out[label] = run_closed_loop(paper, c, SineReference(), 30.0, t_from_s=5.0)
     return out
@@ -91,8 +94,9 @@ def paper_runs(paper):
 def test_paper_scenario_rct_on_tracks_within_a_few_cm(paper_runs):
     r = paper_runs["on"]
     assert r.crashed is None and len(r.t) == 30000
-    assert all(x < 0.04 for x in r.rms_m), r.rms_m  # measured: about 2.2, 2.2, 0.2 cm
-    assert all(x < 0.06 for x in r.max_m), r.max_m
+    assert all(x < 0.05 for x in r.rms_m), r.rms_m  # measured: about 3.4, 3.4, 0.2 cm
+    assert all(x < 0.08 for x in r.max_m), r.max_m
+    assert all(x < 0.03 for x in paper_runs["swapped_filtered"].rms_m)  # measured: about 2.2, 2.2, 0.2 cm
     assert r.saturation_fraction < 0.01
 
 
@@ -105,10 +109,11 @@ def test_paper_scenario_rct_off_is_clearly_worse(paper_runs):
 
 
 def test_both_gain_readings_fly(paper_runs):
-    lit = paper_runs["literal"]
-    assert lit.crashed is None
-    assert all(x < 0.1 for x in lit.rms_m), lit.rms_m  # measured: about 4.7, 4.7, 0.2 cm
-    assert paper_runs["literal_off"].rms_m[0] > 5 * lit.rms_m[0]
+    for label in ("literal", "literal_eq16"):
+        lit = paper_runs[label]
+        assert lit.crashed is None
+        assert all(x < 0.1 for x in lit.rms_m), (label, lit.rms_m)  # measured: about 4.7 and 3.0 cm on x, y
+    assert paper_runs["literal_off"].rms_m[0] > 5 * paper_runs["literal"].rms_m[0]
 
 
 class Step:
@@ -151,3 +156,29 @@ def test_physics_substeps(paper):
     b = run_closed_loop(paper, c, SineReference(), 8.0, physics_rate_hz=4000)
     assert len(a.t) == len(b.t) == 8000
     assert np.max(np.abs(a.pos - b.pos)) < 1e-3  # RK4 at 1 kHz is already converged
+
+
+class Takeoff:
+    """Climb 2 m (septic blend over 4 s), then move 2 m north from t = 6 s to 10 s."""
+
+    duration_s = 16.0
+
+    def sample(self, t_s: float) -> RefSample:
+        z, x = septic_blend(t_s / 4.0), septic_blend((t_s - 6.0) / 4.0)
+        return RefSample(
+            pos=(2 * x[0], 0.0, -2 * z[0]), vel=(2 * x[1] / 4, 0.0, -2 * z[1] / 4),
+            acc=(2 * x[2] / 16, 0.0, -2 * z[2] / 16), jerk=(2 * x[3] / 64, 0.0, -2 * z[3] / 64),
+            snap=(2 * x[4] / 256, 0.0, -2 * z[4] / 256),
+        )
+
+
+def test_defaults_fly_the_gusty_scenario_from_the_ground():
+    """Gusts, per-parameter uncertainty, 20 ms motor lag and sensor noise, taking off from the ground."""
+    sc = load_scenario("gusty")
+    on = run_closed_loop(sc, make_controller("rct", sc.nominal, sc.control_rate_hz), Takeoff(), 16.0, t_from_s=0.0)
+    off = run_closed_loop(sc, make_controller("rct", sc.nominal, sc.control_rate_hz, rct_enabled=False),
+                          Takeoff(), 16.0, t_from_s=0.0)
+    assert on.crashed is None and off.crashed is None
+    assert max(on.rms_m) < 0.1  # measured: about 5, 6, 0.3 cm
+    assert on.pos[-1] == pytest.approx((2.0, 0.0, -2.0), abs=0.15)
+    assert off.rms_m[0] > 5 * on.rms_m[0]

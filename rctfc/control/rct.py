@@ -8,7 +8,11 @@
 
 Only nominal VehicleParams are known. One update() per control period 1/rate_hz; the RCT filters are
 discretised exactly (ZOH) at that period, and the constructor refuses (or warns about) gains whose
-discretised loop would be unstable at this rate (stability.py). Options: RCTConfig (rct_config.py).
+discretised loop would be unstable at this rate (stability.py). Options: RCTConfig (rct_config.py);
+the defaults and the experiments behind them are in docs/rct_controller.md. In short, each compensator
+estimates the Delta of its own stage (x/y against the measured attitude, attitude from the measured
+rates with a feed-forward w_b^r), which stays stable after steps and tilts; the literal eq (16) reading
+(PAPER_EQ16_OPTIONS) tracks the paper's sine a little better but limit-cycles after a 10 cm step.
 """
 
 from __future__ import annotations

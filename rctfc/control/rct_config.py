@@ -1,7 +1,10 @@
 """Options of the RCT controller: every decision where the paper is ambiguous (NOTES.md) is a field.
 
-Defaults = the paper scenario: section 4's numbers in the swapped reading, g_p = 50, g_tau = (500, 500, 100).
-`RCTConfig.from_options(**kw)` validates; `option_specs()` describes the fields for a CLI.
+Gains and bandwidths default to the paper scenario: section 4's numbers in the swapped reading, g_p = 50,
+g_tau = (500, 500, 100). The structural defaults (rct_form, xy_model, ref_rate, mixer) are the robust
+realisation chosen by closed-loop experiments (docs/rct_controller.md); PAPER_EQ16_OPTIONS selects the
+literal eq (16) realisation. `RCTConfig.from_options(**kw)` validates; `option_specs()` describes the
+fields for a CLI.
 """
 
 from __future__ import annotations
@@ -69,10 +72,11 @@ class RCTConfig:
     acc_ff: bool = _f(False, "feed the reference acceleration forward in eqs 13, 26 (extension)")
     gyro_ff: bool = _f(False, "feed the gyroscopic term J^-1 w x J w forward in eq 29 (extension)")
     ref_rate: str = _f(
-        "filtered",
-        "desired body rate w_b^r and its derivative (NOTES decision 6): 'filtered' (default, filtered "
-        "derivatives of q^r), 'feedforward' (from the reference's acceleration, jerk and snap, ignores the "
-        "feedback part of q^r), 'zero' (left to the RCT: only works with rct_form=error)",
+        "feedforward",
+        "desired body rate w_b^r and its derivative (NOTES decision 6): 'feedforward' (default, from the "
+        "reference's acceleration, jerk and snap; noise-free), 'filtered' (filtered derivatives of q^r: "
+        "also follows the feedback part of q^r, needed by the literal gain reading, but differentiates "
+        "sensor noise), 'zero' (left to the RCT: only works with rct_form=error)",
         REF_RATE_MODES,
     )
     ref_rate_tau_s: float = _f(0.02, "time constant of the 'filtered' w_b^r derivative (s)")
