@@ -244,7 +244,7 @@ def _finish(args, folder: Path, code: int, scenario: str, sim_report: dict | Non
     verdict = None
     if summary is not None and args.max_rms is not None:
         rms_norm = summary["tracking"]["rms_norm_m"]
-        verdict = "pass" if rms_norm <= args.max_rms else "fail"
+        verdict = "pass" if rms_norm is not None and rms_norm <= args.max_rms else "fail"
         if verdict == "fail" and code == 0:
             code = EXIT_VERDICT_FAILED
     info.update({
@@ -277,14 +277,15 @@ def _print_summary(folder: Path, info: dict, code: int) -> None:
     if summary is None:
         print(f"rctfc fly: no flight summary (exit {code}); see {folder / 'control.log'}")
         return
+    from rctfc.node.flightlog import format_tracking
+
     tr = summary["tracking"]
-    rms, mx = tr["rms_m"], tr["max_m"]
+    rms, mx = format_tracking(tr)
     sim = info.get("simulator") or {}
     print(f"  outcome      {summary['outcome']} (exit {code})")
     print(f"  flown        {summary['flown_s']:.2f} s mission time, {summary['control_cycles']} control cycles")
-    print(f"  RMS error    x {rms['x']:.4f}  y {rms['y']:.4f}  z {rms['z']:.4f} m  (norm {tr['rms_norm_m']:.4f} m, "
-          f"t >= {tr['metrics_from_s']:g} s)")
-    print(f"  max error    x {mx['x']:.4f}  y {mx['y']:.4f}  z {mx['z']:.4f} m")
+    print(f"  RMS error    {rms}")
+    print(f"  max error    {mx}")
     print(f"  saturation   {tr['saturation_s']:.3f} s")
     crash = sim.get("crash") or summary.get("crash")
     failsafes = max(summary["failsafes"], sim.get("failsafes", 0))
@@ -294,6 +295,7 @@ def _print_summary(folder: Path, info: dict, code: int) -> None:
               f"resends {sim['counters']['resends']}, rejected "
               f"{sum(v for k, v in sim['counters'].items() if k.startswith('rejected'))}")
     if info.get("verdict"):
-        print(f"  verdict      {info['verdict']} (RMS norm {tr['rms_norm_m']:.4f} m, limit {info['max_rms_m']:g} m)")
+        print(f"  verdict      {info['verdict']} (RMS norm {tr['rms_norm_m'] or float('nan'):.4f} m, "
+              f"limit {info['max_rms_m']:g} m)")
 
 

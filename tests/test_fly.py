@@ -103,7 +103,7 @@ SHIPPED = sorted(p.name for p in (ROOT / "mission").iterdir() if p.suffix in (".
 
 @pytest.mark.parametrize("mission", SHIPPED)
 def test_fly_every_shipped_mission_short_variant(tmp_path, mission):
-    r = rctfc("fly", f"mission/{mission}", "--duration", "2.5", "--log", str(tmp_path))
+    r = rctfc("fly", f"mission/{mission}", "--duration", "2.5", "--metrics-from", "0", "--log", str(tmp_path))
     assert r.returncode == 0, r.stdout + r.stderr
     info = json.loads((only_folder(tmp_path) / "run.json").read_text())
     assert info["summary"]["outcome"] == "flown"

@@ -126,10 +126,11 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
         signal.signal(signal.SIGTERM, old)
         summary = node.finish(outcome)
     if not quiet:
+        from rctfc.node.flightlog import format_tracking
+
         tr = summary["tracking"]
-        rms, mx = tr["rms_m"], tr["max_m"]
+        rms, mx = format_tracking(tr)
         print(f"rctfc control: done ({outcome}); {summary['flown_s']:.2f} s, {summary['control_cycles']} cycles; "
-              f"RMS x/y/z {rms['x']:.4f}/{rms['y']:.4f}/{rms['z']:.4f} m, max {mx['x']:.4f}/{mx['y']:.4f}/"
-              f"{mx['z']:.4f} m (t >= {tr['metrics_from_s']:g} s); saturation {tr['saturation_s']:.3f} s; "
-              f"failsafes {summary['failsafes']}", flush=True)
+              f"RMS {rms}; max {mx}; saturation {tr['saturation_s']:.3f} s; failsafes {summary['failsafes']}",
+              flush=True)
     return code

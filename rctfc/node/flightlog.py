@@ -61,15 +61,29 @@ class TrackingStats:
                 self.max_abs[i] = abs(e)
 
     def summary(self) -> dict:
-        rms = [math.sqrt(s / self.n) if self.n else math.nan for s in self.sum_sq]
+        if self.n == 0:  # nothing in the metrics window (a flight shorter than metrics_from_s)
+            return {"metrics_from_s": self.t_from_s, "samples": 0, "rms_m": None, "max_m": None,
+                    "rms_norm_m": None, "saturation_s": self.saturated_ticks * self.dt_s}
+        rms = [math.sqrt(s / self.n) for s in self.sum_sq]
         return {
             "metrics_from_s": self.t_from_s,
             "samples": self.n,
             "rms_m": dict(zip("xyz", rms, strict=True)),
             "max_m": dict(zip("xyz", self.max_abs, strict=True)),
-            "rms_norm_m": math.sqrt(sum(r * r for r in rms)) if self.n else math.nan,
+            "rms_norm_m": math.sqrt(sum(r * r for r in rms)),
             "saturation_s": self.saturated_ticks * self.dt_s,
         }
+
+
+def format_tracking(tr: dict) -> tuple[str, str]:
+    """Two summary lines ("RMS ...", "max ...") of a TrackingStats.summary()."""
+    if not tr["samples"]:
+        note = f"no samples at t >= {tr['metrics_from_s']:g} s"
+        return note, note
+    rms, mx = tr["rms_m"], tr["max_m"]
+    return (f"x {rms['x']:.4f}  y {rms['y']:.4f}  z {rms['z']:.4f} m  (norm {tr['rms_norm_m']:.4f} m, "
+            f"t >= {tr['metrics_from_s']:g} s)",
+            f"x {mx['x']:.4f}  y {mx['y']:.4f}  z {mx['z']:.4f} m")
 
 
 class FlightLog:
