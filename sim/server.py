@@ -18,6 +18,7 @@ Streams are timed on a stream clock: sim time, plus wall time spent waiting whil
 from __future__ import annotations
 
 import math
+import os
 import select
 import time
 from dataclasses import dataclass, field
@@ -341,6 +342,8 @@ class SimServer:
             "sim_time_s": self.t_s,
             "wall_time_s": wall,
             "cpu_time_s": time.process_time(),
+            "cpu_user_s": os.times().user,
+            "cpu_sys_s": os.times().system,
             "armed": self.autopilot.armed,
             "mode": self.autopilot.mode_name,
             "crash": self.autopilot.crash_reason,
