@@ -111,6 +111,8 @@ class Autopilot:
             self.armed = True
             self.last_valid_cmd_t_s = t_s
             self.internal.set_hold(pos)
+            if (self.main_mode, self.sub_mode) == (PX4_MAIN_AUTO, PX4_SUB_AUTO_LAND):
+                self.sub_mode = PX4_SUB_AUTO_LOITER  # a finished landing must not disarm the new flight
             self.say(SEVERITY_INFO, "Armed")
             return MAV_RESULT_ACCEPTED
         if not on_ground and not force:

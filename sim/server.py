@@ -10,7 +10,7 @@ Clocks
   (wall), the simulator falls back to real-time free running, so that the failsafe (counted in sim
   time) can act; lockstep resumes when commands do.
 - Real time: steps paced by the wall clock times `speed`; the newest valid command is held (zero-order
-  hold); a step whose command is not for the previous state counts as `late`.
+  hold); a step armed in OFFBOARD whose command is not for the previous state counts as `late`.
 
 Streams are timed on a stream clock: sim time, plus wall time spent waiting while nothing steps.
 """
@@ -31,6 +31,7 @@ from sim.autopilot import (
     MAV_RESULT_DENIED,
     MAV_RESULT_UNSUPPORTED,
     PX4_MAIN_AUTO,
+    PX4_MAIN_OFFBOARD,
     PX4_SUB_AUTO_LAND,
     Autopilot,
     FailsafeConfig,
@@ -131,7 +132,7 @@ class SimServer:
                 wall_next = time.monotonic()
             else:
                 self._wait_until(wall_next)
-                if self._cmd_stamp_ms != self.t_us // 1000:
+                if self._cmd_stamp_ms != self.t_us // 1000 and self._expects_commands():
                     self.counters["late"] += 1
                 if self.options.lockstep:
                     self.counters["free_run_steps"] += 1
@@ -266,6 +267,10 @@ class SimServer:
         t_ms = self.t_us // 1000
         self._cmd_stamp_ms = t_ms if self._matches_tick(m.time_usec) else -1
         return True
+
+    def _expects_commands(self) -> bool:
+        """Armed in OFFBOARD: every step should have a fresh command."""
+        return self.autopilot.armed and self.autopilot.main_mode == PX4_MAIN_OFFBOARD
 
     def _free_running_now(self) -> bool:
         return self.autopilot.armed and time.monotonic() - self._last_valid_wall > self.options.link_timeout_s

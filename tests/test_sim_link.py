@@ -318,3 +318,15 @@ def test_sequence_numbers_advance_per_packet(sim_factory):
     conn = peer(sim.connect_url)
     seqs = [recv_until(conn, lambda m: True).get_seq() for _ in range(20)]
     assert all((b - a) % 256 == 1 for a, b in zip(seqs, seqs[1:], strict=False)), seqs
+
+
+def test_rearming_after_an_automatic_landing_does_not_disarm_at_once(sim_factory):
+    sim = sim_factory("--link-timeout", "0.2")
+    conn = peer(sim.connect_url)
+    assert command(conn, 176, 1, 4, 6).result == 0  # AUTO.LAND while on the ground
+    assert command(conn, 400, 1).result == 0
+    recv_until(conn, lambda m: m.get_type() == "HEARTBEAT" and m.base_mode & 128)
+    time.sleep(1.5)  # free running: a LAND mode would have disarmed after 0.5 s on the ground
+    hb = recv_until(conn, lambda m: m.get_type() == "HEARTBEAT")
+    assert hb.base_mode & 128
+    assert ((hb.custom_mode >> 16) & 0xFF, (hb.custom_mode >> 24) & 0xFF) == (4, 3)  # AUTO.LOITER
