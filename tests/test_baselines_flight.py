@@ -3,7 +3,7 @@
 Nominal plant: hold hover from a small offset and recover a small tilt. Paper scenario (40 % heavier
 plant, the paper's disturbances, sine reference with the septic ramp): fly 20 s, bounded error after 5 s.
 Measured with the defaults (1 kHz, docs/baselines.md): RMS x, y, z over t >= 5 s
-PID 0.047, 0.049, 0.042 m; SE(3) 0.155, 0.163, 0.131 m (feed-forward on: 0.079, 0.089, 0.131 m).
+PID 0.047, 0.049, 0.042 m; SE(3) 0.155, 0.163, 0.131 m (feed-forward on: 0.069, 0.078, 0.131 m).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from rctfc.closed_loop import SineReference, run_closed_loop
+from rctfc.closed_loop import SineReference, run_closed_loop, septic_blend
 from rctfc.control import make_controller
 from rctfc.quat import from_euler
 from rctfc.types import RefSample
@@ -33,6 +33,19 @@ class Hold:
 
     def sample(self, t_s: float) -> RefSample:
         return RefSample()
+
+
+class ClimbAndGo:
+    """From the ground: climb 2 m (septic blend over 4 s), then 2 m north from t = 6 s to 10 s."""
+
+    duration_s = 16.0
+
+    def sample(self, t_s: float) -> RefSample:
+        z, x = septic_blend(t_s / 4.0), septic_blend((t_s - 6.0) / 4.0)
+        return RefSample(
+            pos=(2.0 * x[0], 0.0, -2.0 * z[0]), vel=(0.5 * x[1], 0.0, -0.5 * z[1]),
+            acc=(x[2] / 8.0, 0.0, -z[2] / 8.0),
+        )
 
 
 def nominal_free_air(initial: InitialState) -> Scenario:
@@ -94,3 +107,16 @@ def test_flies_the_paper_scenario_with_bounded_error(name: str, options: dict, r
     assert max(rms) < min(0.5, rms_bound_m)
     assert max(mx) < 2.0 * rms_bound_m
     assert tilt_deg(res.quat).max() < 25.0
+
+
+@pytest.mark.parametrize(("name", "options"), [("pid", {}), ("se3", {}), ("se3", {"feedforward": True})])
+def test_take_off_and_move_in_the_gusty_scenario(name: str, options: dict) -> None:
+    """Ground start, per-parameter uncertainty, seeded gusts, 20 ms motor lag and sensor noise."""
+    sc = load_scenario("gusty")
+    ctrl = make_controller(name, sc.nominal, sc.control_rate_hz, **options)
+    res = run_closed_loop(sc, ctrl, ClimbAndGo(), 16.0, t_from_s=0.0)
+    print(f"{name} {options}: RMS {[round(x, 4) for x in res.rms_m]} m, saturated {res.saturation_fraction:.3f}")
+    assert res.crashed is None
+    assert res.pos[-1] == pytest.approx((2.0, 0.0, -2.0), abs=0.25)
+    assert max(res.rms_m) < 0.35
+    assert res.saturation_fraction < 0.2  # sensor noise does not drive the rotors into their limits

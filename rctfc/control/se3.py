@@ -53,7 +53,7 @@ _DEFAULTS: dict[str, Any] = {
     "k_W": (25.0, 25.0, 15.0),
     "tilt_max_rad": 0.3,
     "feedforward": False,
-    "ff_tau_s": 0.05,
+    "ff_tau_s": 0.2,
     "gyro_compensation": True,
     "desaturation": True,
 }
