@@ -12,7 +12,7 @@ from rctfc.errors import InputError
 from rctfc.study.common import PAPER_MISSION, fly, load_trajectory
 from rctfc.study.montecarlo import FACTOR_HI, FACTOR_LO, RAMP_S, draw, perturbed_scenario, run_monte_carlo, summarize
 from rctfc.study.montecarlo import write_outputs as write_mc
-from rctfc.study.ratestudy import run_rate_study
+from rctfc.study.ratestudy import VARIANTS, flight_verdict, run_rate_study
 from rctfc.study.ratestudy import write_outputs as write_rs
 from sim.scenario import UNCERTAIN_PARAMS, load_scenario
 
@@ -156,18 +156,33 @@ def test_bad_study_input() -> None:
 
 
 def test_rate_study_at_250_hz(tmp_path: Path) -> None:
-    """At 250 Hz the paper's g_tau = 500 fails the controller's discrete stability check; the g_tau it
-    recommends instead passes it and flies the paper scenario, far better than RCT off. (Whether the
-    paper's gains really lose the vehicle at 250 Hz depends on the discretisation: the study reports it.)"""
+    """At 250 Hz the paper's g_tau = 500 fails the controller's discrete stability check for the eq 16 form
+    (g T = 2 > 1.37, NOTES.md); the g_tau it recommends passes it and flies the paper scenario far better
+    than RCT off. (What the paper's gains do in the nonlinear loop is the study's finding, not asserted.)"""
     r = run_rate_study(rates=(250,), duration_s=6.0, processes=2)
     rows = {row["variant"]: row for row in r["rows"]}
-    paper, rec, off = rows["paper g_tau"], rows["recommended g_tau"], rows["RCT off"]
-    assert paper["g_tau"] == [500.0, 500.0, 100.0] and not paper["predicted_stable"]
-    assert any("g_tau[x]" in s for s in paper["predicted_issues"])
-    assert rec["predicted_stable"] and not rec["failed"], rec["reason"]
-    assert rec["g_tau"][0] < 500.0 and rec["g_tau"][1] < 500.0 and rec["g_tau"][2] == paper["g_tau"][2]
-    assert not off["failed"] and rec["rms_norm_m"] < off["rms_norm_m"] / 5.0
+    assert set(rows) == {v[0] for v in VARIANTS}
+    off = rows["RCT off"]
+    assert not off["failed"] and not off["rct"]
+    for filters in ("defaults", "eq 16"):
+        paper, rec = rows[f"{filters}, paper g_tau"], rows[f"{filters}, recommended g_tau"]
+        assert paper["g_tau"] == [500.0, 500.0, 100.0]
+        assert rec["predicted_stable"] and not rec["failed"], rec["reason"]
+        assert rec["rms_norm_m"] < off["rms_norm_m"] / 5.0
+        if not paper["predicted_stable"]:
+            assert rec["g_tau"][0] < 500.0 and rec["g_tau"][1] < 500.0
+    eq16 = rows["eq 16, paper g_tau"]
+    assert not eq16["predicted_stable"] and any("g_tau[x]" in s for s in eq16["predicted_issues"])
+    assert rows["eq 16, recommended g_tau"]["options"]["rct_form"] == "error"
     paths = write_rs(r, tmp_path)
     md = paths[1].read_text()
-    assert "| 250 | paper g_tau | 500, 500, 100 | unstable |" in md
+    assert "| 250 | eq 16, paper g_tau | 500, 500, 100 | unstable |" in md
     assert paths[2].read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_verdict_flags_chatter() -> None:
+    ok = {"failed": False, "cmd_step_rms": 0.0002, "saturation_s": 0.0, "flown_s": 30.0}
+    assert flight_verdict(ok) == "ok"
+    assert flight_verdict(dict(ok, cmd_step_rms=0.3, saturation_s=1.0)) == "chatter"
+    assert flight_verdict(dict(ok, cmd_step_rms=0.3, saturation_s=20.0)) == "chatter, saturated"
+    assert flight_verdict({"failed": True, "status": "crashed"}) == "crashed"

@@ -18,6 +18,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from rctfc.errors import RctfcError  # noqa: E402
 from rctfc.study.montecarlo import DEFAULT_CONTROLLERS, markdown, run_monte_carlo, write_outputs  # noqa: E402
 
+STEM = "montecarlo"
+
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -28,11 +30,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
                    help=f"comma-separated, from {', '.join(DEFAULT_CONTROLLERS)}")
     p.add_argument("--processes", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--exact-state", action="store_true",
+                   help=f"controller sees exact doubles, not float32 as over MAVLink (outputs {STEM}_exact.*)")
     args = p.parse_args(argv)
     try:
         result = run_monte_carlo(n=args.n, seed=args.seed, duration_s=args.duration, processes=args.processes,
+                                 float32_state=not args.exact_state,
                                  controllers=tuple(c.strip() for c in args.controllers.split(",") if c.strip()))
-        paths = write_outputs(result, args.out)
+        paths = write_outputs(result, args.out, stem=f"{STEM}_exact" if args.exact_state else STEM)
     except RctfcError as e:
         print(f"montecarlo: error: {e}", file=sys.stderr)
         return e.exit_code

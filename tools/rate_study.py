@@ -17,6 +17,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from rctfc.errors import RctfcError  # noqa: E402
 from rctfc.study.ratestudy import RATES_HZ, markdown, run_rate_study, write_outputs  # noqa: E402
 
+STEM = "ratestudy"
+
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -24,6 +26,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=None, help="seconds per flight (default: the mission's, 30)")
     p.add_argument("--out", default="docs/results", help="output folder (default docs/results)")
     p.add_argument("--processes", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--exact-state", action="store_true",
+                   help=f"controller sees exact doubles, not float32 as over MAVLink (outputs {STEM}_exact.*)")
     args = p.parse_args(argv)
     try:
         rates = tuple(int(r) for r in args.rates.split(",") if r.strip())
@@ -32,8 +36,9 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
     try:
-        result = run_rate_study(rates=rates, duration_s=args.duration, processes=args.processes)
-        paths = write_outputs(result, args.out)
+        result = run_rate_study(rates=rates, duration_s=args.duration, processes=args.processes,
+                                float32_state=not args.exact_state)
+        paths = write_outputs(result, args.out, stem=f"{STEM}_exact" if args.exact_state else STEM)
     except RctfcError as e:
         print(f"rate_study: error: {e}", file=sys.stderr)
         return e.exit_code

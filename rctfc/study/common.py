@@ -98,7 +98,8 @@ def fly(
     *, rate_hz: int | None = None, t_from_s: float = METRICS_FROM_S, seed: int | None = None,
     float32_state: bool = True,
 ) -> dict[str, Any]:
-    """One in-process flight -> JSON-ready metrics (SI units; angles in degrees where named _deg).
+    """One in-process flight -> JSON-ready metrics (SI units; angles in degrees where named _deg; rotor
+    commands c_i in [0, 1]; metrics over t >= t_from_s except saturation_s, over the whole flight).
 
     float32_state: the controller sees the state rounded to float32 as over the MAVLink link (default), so
     that in-process results stand for what the lockstep processes fly; False = exact doubles."""
@@ -137,6 +138,7 @@ def fly(
         att_err_rms_deg=float(np.sqrt(np.mean(att**2))),
         att_err_max_deg=float(np.max(att)),
         peak_rotor_cmd=float(np.max(res.rotor_cmd)) if len(res.rotor_cmd) else math.nan,
+        cmd_step_rms=_step_rms(res.rotor_cmd[sel]),
         saturation_s=float(np.count_nonzero(res.saturated)) / rate,
         crashed=res.crashed,
         crash_t_s=res.crash_t_s,
@@ -149,6 +151,13 @@ def fly(
         reason = f"position error {out['max_norm_m']:.3g} m > {DIVERGED_M:g} m"
         out.update(failed=True, status="diverged", reason=reason)
     return out
+
+
+def _step_rms(cmd: np.ndarray) -> float:
+    """RMS of the sample-to-sample change of the rotor commands (chatter indicator, command units)."""
+    if len(cmd) < 2:
+        return math.nan
+    return float(np.sqrt(np.mean(np.diff(cmd, axis=0) ** 2)))
 
 
 def finite_or_none(x: float) -> float | None:

@@ -53,7 +53,7 @@ def rate_study_figure(result: dict[str, Any], path: str | Path) -> Path:
     rows = result["rows"]
     rates = sorted({r["rate_hz"] for r in rows}, reverse=True)
     variants = list(dict.fromkeys(r["variant"] for r in rows))
-    fig, ax = plt.subplots(figsize=(8, 3.8))
+    fig, ax = plt.subplots(figsize=(8, 4.4))
     width = 0.8 / max(1, len(variants))
     finite = [r["rms_norm_m"] for r in rows if not r["failed"]]
     floor = min(finite) / 3.0 if finite else 1e-3
@@ -73,12 +73,12 @@ def rate_study_figure(result: dict[str, Any], path: str | Path) -> Path:
             ax.plot([], [], "s", color=f"C{j}", label=v)  # legend entry for a variant with no bar
     ax.set_xticks(range(len(rates)), [f"{r} Hz" for r in rates])
     ax.set_yscale("log")
-    top = max(finite) * 8.0 if finite else 1.0
+    top = max(finite) * 2.0 if finite else 1.0
     ax.set_ylim(floor, top)
     ax.set_ylabel("RMS position error norm [m]")
     ax.set_title("RCT vs control rate (paper scenario; x = failed)", fontsize=10)
     ax.grid(alpha=0.3, axis="y", which="both")
-    ax.legend(fontsize=8, loc="upper left", ncol=len(variants))
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3)
     fig.tight_layout()
     out = Path(path)
     fig.savefig(out, dpi=DPI)

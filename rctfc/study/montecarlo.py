@@ -84,12 +84,13 @@ def _trajectory(mission: str) -> Any:
     return load_trajectory(mission)
 
 
-def _job(args: tuple[int, str, int, float, str, str]) -> tuple[int, str, dict[str, Any]]:
-    run, key, seed, duration_s, scenario, mission = args
+def _job(args: tuple[int, str, int, float, str, str, bool]) -> tuple[int, str, dict[str, Any]]:
+    run, key, seed, duration_s, scenario, mission, float32_state = args
     d = draw(run, seed)
     spec = controller_spec(key)
     sc = perturbed_scenario(_base(scenario), d)
-    res = fly(sc, spec.name, spec.options, _trajectory(mission), duration_s, seed=d["plant_seed"])
+    res = fly(sc, spec.name, spec.options, _trajectory(mission), duration_s, seed=d["plant_seed"],
+              float32_state=float32_state)
     return run, key, res
 
 
@@ -128,11 +129,12 @@ def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
 def run_monte_carlo(
     n: int = 50, seed: int = 0, controllers: tuple[str, ...] = DEFAULT_CONTROLLERS,
     duration_s: float | None = None, processes: int | None = None, scenario: str = "paper",
-    mission: str | Path = PAPER_MISSION,
+    mission: str | Path = PAPER_MISSION, float32_state: bool = True,
 ) -> dict[str, Any]:
     """n random plants x controllers, in a Pool of `processes` (default: all cores; 1 = in this process).
 
-    duration_s defaults to the mission's (30 s for the paper); metrics from METRICS_FROM_S."""
+    duration_s defaults to the mission's (30 s for the paper); metrics from METRICS_FROM_S. float32_state:
+    the controller sees the state rounded as over MAVLink (default) or exact doubles."""
     if n < 1:
         raise InputError(f"montecarlo: n = {n} runs (allowed: >= 1)")
     for key in controllers:
@@ -144,7 +146,7 @@ def run_monte_carlo(
         raise InputError(f"montecarlo: duration {dur:g} s (allowed: > {METRICS_FROM_S:g} s, the metrics start)")
     check_available(tuple(controllers), base.nominal, base.control_rate_hz)
     procs = max(1, int(processes or os.cpu_count() or 1))
-    jobs = [(i, key, seed, dur, scenario, str(mission)) for i in range(n) for key in controllers]
+    jobs = [(i, key, seed, dur, scenario, str(mission), float32_state) for i in range(n) for key in controllers]
     start = time.perf_counter()
     if procs == 1:
         done = [_job(j) for j in jobs]
@@ -162,7 +164,7 @@ def run_monte_carlo(
             "mission": _rel(mission), "duration_s": dur, "metrics_from_s": METRICS_FROM_S,
             "factor_range": [FACTOR_LO, FACTOR_HI], "disturbance_ramp_s": RAMP_S, "diverged_m": DIVERGED_M,
             "control_rate_hz": base.control_rate_hz, "physics_rate_hz": base.physics_rate_hz,
-            "processes": procs, "cpu_count": os.cpu_count(),
+            "processes": procs, "cpu_count": os.cpu_count(), "float32_state": float32_state,
         },
         "timing": {"wall_s": wall, "flight_s_sum": cpu_s, "flights": len(jobs),
                    "flight_s_mean": cpu_s / len(jobs)},
@@ -192,7 +194,8 @@ def markdown(result: dict[str, Any]) -> str:
         f"independently as nominal x U({c['factor_range'][0]:g}, {c['factor_range'][1]:g}); the paper's sine "
         f"disturbances with random phases, ramped in over {c['disturbance_ramp_s']:g} s. Every controller flies the "
         f"same plants. A run fails if refused, crashed, non-finite or its error norm exceeds {c['diverged_m']:g} m; "
-        "failures count as +inf (`fail`) in median and worst.",
+        "failures count as +inf (`fail`) in median and worst. The controller sees the state "
+        + ("rounded to float32 as over MAVLink." if c.get("float32_state", True) else "exactly (doubles)."),
         "",
         "| controller | runs | failed | median RMS norm [m] | worst RMS norm [m] | median RMS x / y / z [m] "
         "| worst max error [m] | median attitude error RMS [deg] | median saturation [s] |",
