@@ -47,16 +47,11 @@ def montecarlo_histogram(result: dict[str, Any], path: str | Path) -> Path:
     return out
 
 
-def rate_study_figure(result: dict[str, Any], path: str | Path) -> Path:
-    """Bars: RMS error norm per control rate and gain set (log scale); failed flights marked 'x'."""
-    plt = _pyplot()
-    rows = result["rows"]
-    rates = sorted({r["rate_hz"] for r in rows}, reverse=True)
-    variants = list(dict.fromkeys(r["variant"] for r in rows))
-    fig, ax = plt.subplots(figsize=(8, 4.4))
+def _bars(ax, rows: list[dict[str, Any]], key: str, rates: list[int], variants: list[str]) -> None:  # noqa: ANN001
+    """Grouped bars of rows[key] per rate (groups) and variant (colours), log scale; failed rows as 'x'."""
     width = 0.8 / max(1, len(variants))
-    finite = [r["rms_norm_m"] for r in rows if not r["failed"]]
-    floor = min(finite) / 3.0 if finite else 1e-3
+    finite = [r[key] for r in rows if not r["failed"] and r.get(key) is not None and r[key] > 0.0]
+    floor = min(finite) / 3.0 if finite else 1e-6
     for j, v in enumerate(variants):
         for i, rate in enumerate(rates):
             row = next((r for r in rows if r["rate_hz"] == rate and r["variant"] == v), None)
@@ -68,17 +63,35 @@ def rate_study_figure(result: dict[str, Any], path: str | Path) -> Path:
                 ax.annotate(row["status"], (x, floor * 1.5), textcoords="offset points", xytext=(0, 8),
                             ha="center", fontsize=7, color=f"C{j}")
             else:
-                ax.bar(x, row["rms_norm_m"], width, color=f"C{j}", label=v if i == 0 else None)
+                ax.bar(x, max(row[key], floor), width, color=f"C{j}", label=v if i == 0 else None)
         if all(r["failed"] for r in rows if r["variant"] == v):
             ax.plot([], [], "s", color=f"C{j}", label=v)  # legend entry for a variant with no bar
     ax.set_xticks(range(len(rates)), [f"{r} Hz" for r in rates])
     ax.set_yscale("log")
-    top = max(finite) * 2.0 if finite else 1.0
-    ax.set_ylim(floor, top)
-    ax.set_ylabel("RMS position error norm [m]")
-    ax.set_title("RCT vs control rate (paper scenario; x = failed)", fontsize=10)
+    ax.set_ylim(floor, max(finite) * 2.0 if finite else 1.0)
     ax.grid(alpha=0.3, axis="y", which="both")
-    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3)
+
+
+def rate_study_figure(result: dict[str, Any], path: str | Path) -> Path:
+    """Two panels per control rate and variant: RMS position error norm, and rotor-command chatter
+    (RMS change of c_i per control step) with the chatter threshold; failed flights marked 'x'."""
+    from rctfc.study.ratestudy import CHATTER_STEP
+
+    plt = _pyplot()
+    rows = result["rows"]
+    rates = sorted({r["rate_hz"] for r in rows}, reverse=True)
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.4))
+    _bars(ax1, rows, "rms_norm_m", rates, variants)
+    ax1.set_ylabel("RMS error norm [m]")
+    _bars(ax2, rows, "cmd_step_rms", rates, variants)
+    ax2.axhline(CHATTER_STEP, color="k", ls="--", lw=0.9)
+    ax2.set_ylabel("rotor cmd step RMS [1]")
+    ax2.annotate("chatter threshold", (0.99, CHATTER_STEP), xycoords=("axes fraction", "data"), ha="right",
+                 va="bottom", fontsize=7)
+    state = "float32 state as over MAVLink" if result["config"].get("float32_state", True) else "exact state"
+    ax1.set_title(f"RCT vs control rate (paper scenario, {state}; x = failed)", fontsize=10)
+    ax2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3)
     fig.tight_layout()
     out = Path(path)
     fig.savefig(out, dpi=DPI)
