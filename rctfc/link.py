@@ -15,7 +15,9 @@ sends to HOST:PORT from an ephemeral port. PORT 0 binds an ephemeral port (see `
 
 from __future__ import annotations
 
+import select
 import socket
+import time
 from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -57,7 +59,8 @@ class UdpLink:
         else:
             self.sock.bind(("127.0.0.1" if host.startswith("127.") else "0.0.0.0", 0))
             self.peer = (host, port)
-        self._timeout: float | None = -1.0
+        self.sock.setblocking(False)  # waits use select(); see recv()
+        self._wait_avg_s = 0.0  # moving average of recv() waits, for the adaptive spin
         self.packets_in = 0
         self.packets_out = 0
         self.bad_data = 0
@@ -94,15 +97,47 @@ class UdpLink:
         except OSError:
             pass  # peer gone (ICMP unreachable on loopback); the protocol's timeouts handle it
 
-    def recv(self, timeout_s: float | None) -> list[Message]:
-        """Wait up to timeout_s (None: forever, 0: poll) for one datagram; return its messages."""
-        if timeout_s != self._timeout:
-            self.sock.settimeout(timeout_s)
-            self._timeout = timeout_s
+    def recv(self, timeout_s: float | None, spin_s: float = 0.0) -> list[Message]:
+        """Wait up to timeout_s (None: forever, 0: poll) for one datagram; return its messages.
+
+        spin_s > 0 first polls the socket for up to that long before sleeping in select(). On this
+        machine class a sleeping process takes about 60 us to wake (VM idle exits), longer than a
+        lockstep peer takes to answer, so spinning roughly doubles the lockstep rate (tools/bench.py).
+        It is adaptive: it spins only while the recent waits (moving average) were short compared with
+        spin_s, so real-time pacing and idle links sleep as usual.
+        """
+        sock = self.sock
         try:
-            data, addr = self.sock.recvfrom(65535)
-        except (TimeoutError, BlockingIOError, InterruptedError):
-            return []
+            data, addr = sock.recvfrom(65535)
+            if spin_s:
+                self._wait_avg_s *= 0.9
+        except BlockingIOError:
+            if timeout_s == 0.0:
+                return []
+            clock = time.perf_counter
+            t0 = clock()
+            data = None
+            if spin_s and self._wait_avg_s < 0.5 * spin_s:
+                end = t0 + (spin_s if timeout_s is None else min(spin_s, timeout_s))
+                recvfrom = sock.recvfrom
+                while True:
+                    try:
+                        data, addr = recvfrom(65535)
+                        break
+                    except BlockingIOError:
+                        if clock() > end:
+                            break
+            if data is None:
+                remaining = None if timeout_s is None else max(0.0, timeout_s - (clock() - t0))
+                ready = select.select((sock,), (), (), remaining)[0]
+                try:
+                    data, addr = sock.recvfrom(65535) if ready else (None, None)
+                except (BlockingIOError, InterruptedError, OSError):
+                    data = None
+            if spin_s:
+                self._wait_avg_s += 0.1 * ((clock() - t0) - self._wait_avg_s)
+            if data is None:
+                return []
         except OSError:
             return []
         if self.listening:
@@ -171,7 +206,7 @@ class MavutilLink:
     def send_bytes(self, data: bytes) -> None:
         self.conn.write(data)
 
-    def recv(self, timeout_s: float | None) -> list[Message]:
+    def recv(self, timeout_s: float | None, spin_s: float = 0.0) -> list[Message]:
         m = self.conn.recv_match(blocking=True, timeout=timeout_s if timeout_s is not None else 3600)
         if m is None:
             return []

@@ -28,6 +28,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--home", default="47.397742,8.545594,488.0", help="LAT,LON,ALT of the local origin")
     p.add_argument("--link-timeout", type=float, default=0.5,
                    help="lockstep: armed with no command this long (wall s) -> free running (default %(default)s)")
+    p.add_argument("--spin-us", type=float, default=1000.0,
+                   help="lockstep: poll for the command this long before sleeping, us (0: never; default %(default)s)")
     p.add_argument("--report", default=None, metavar="PATH", help="write a JSON run report here on exit")
 
 
@@ -59,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
                          "(allowed: <= 1000 Hz, commands are matched by millisecond time stamps)")
     options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed,
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
-                         link_timeout_s=args.link_timeout)
+                         link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6)
     server = SimServer(scenario, options)
 
     def stop(signum, frame):

@@ -40,6 +40,7 @@ from sim.autopilot import (
 from sim.services import as_int
 from sim.streams import StreamSchedule
 
+GCS_DRAIN_POLLS = 50
 LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC", "PING",
               "REQUEST_DATA_STREAM", "SET_MESSAGE_INTERVAL", *services.HANDLED}
 MSG_AUTOPILOT_VERSION = 148
@@ -56,6 +57,7 @@ class SimOptions:
     system_id: int = 1
     resend_s: float = 0.02  # lockstep: resend the state after this much wall time without a command
     link_timeout_s: float = 0.5  # lockstep: armed and silent this long (wall) -> free running
+    spin_s: float = 1e-3  # lockstep: poll this long for the command before sleeping (UdpLink.recv)
     home: telemetry.Home = field(default_factory=telemetry.Home)
 
 
@@ -95,6 +97,7 @@ class SimServer:
         sid = options.system_id
         self.controller = Output(open_link(options.link_url, sid, 1), True)
         self.outputs = [self.controller] + [Output(open_link(u, sid, 1), False) for u in options.gcs_urls]
+        self._polls = 0
         self._by_fd = {o.link.fileno(): o for o in self.outputs}
         self._fds = list(self._by_fd)
         self._last_valid_wall = -math.inf
@@ -141,13 +144,24 @@ class SimServer:
                 wall_next = max(wall_next + self.period_us * 1e-6 / speed, time.monotonic() - 0.1)
         self._flush_statustexts()
 
-    def _poll(self, timeout_s: float) -> bool:
-        """Wait up to timeout_s for input on any output and handle it. True if the current tick's command came."""
+    def _poll(self, timeout_s: float, spin_s: float = 0.0) -> bool:
+        """Wait up to timeout_s for input on any output and handle it. True if the current tick's command came.
+
+        The controller link is polled first, spinning up to spin_s (see UdpLink.recv); ground station
+        inputs are drained on every GCS_DRAIN_POLLS-th call and whenever the controller is quiet."""
+        ctrl = self.controller
         if len(self._fds) == 1:
-            msgs = self.controller.link.recv(timeout_s)
-            return self._handle_all(self.controller, msgs) if msgs else False
-        ready, _, _ = select.select(self._fds, [], [], max(0.0, timeout_s))
+            msgs = ctrl.link.recv(timeout_s, spin_s)
+            return self._handle_all(ctrl, msgs) if msgs else False
+        self._polls += 1
         got = False
+        if self._polls % GCS_DRAIN_POLLS == 0:
+            for out in self.outputs[1:]:
+                while msgs := out.link.recv(0.0):
+                    got = self._handle_all(out, msgs) or got
+        if spin_s > 0.0 and (msgs := ctrl.link.recv(min(spin_s, timeout_s), spin_s)):
+            return self._handle_all(ctrl, msgs) or got
+        ready, _, _ = select.select(self._fds, [], [], max(0.0, timeout_s - spin_s))
         for fd in ready:
             out = self._by_fd[fd]
             while msgs := out.link.recv(0.0):
@@ -160,7 +174,7 @@ class SimServer:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 break
-            if self._poll(remaining):
+            if self._poll(remaining, self.options.spin_s):
                 return True
         self.counters["resends"] += 1
         self.stream_clock_s += self.options.resend_s

@@ -39,6 +39,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="no new state this long (wall s): report stale telemetry, hold the last command")
     p.add_argument("--lost-timeout", type=float, default=3.0,
                    help="no new state this long (wall s): give up, leave the vehicle safe, exit 3")
+    p.add_argument("--spin-us", type=float, default=1000.0,
+                   help="poll for the next state this long before sleeping, us (0: never; default %(default)s)")
     p.add_argument("--progress", action="store_true",
                    help="print machine-readable 'PROGRESS t_s duration_s error_m' lines (used by rctfc fly)")
     add_controller_arguments(p)
@@ -92,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--stale-timeout and --lost-timeout: need 0 < stale < lost, got "
                          f"{args.stale_timeout:g} and {args.lost_timeout:g}")
     cfg = NodeConfig(link_url=args.link, heartbeat_timeout_s=args.heartbeat_timeout, metrics_from_s=metrics_from,
-                     stale_s=args.stale_timeout, lost_s=args.lost_timeout,
+                     stale_s=args.stale_timeout, lost_s=args.lost_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
                      log_dir=Path(args.log) if args.log else None, run_info={**info, "link": args.link},
                      progress=_print_progress if args.progress else None)
     return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration)

@@ -49,6 +49,7 @@ class NodeConfig:
     log_dir: Path | None = None
     run_info: dict = field(default_factory=dict)  # mission, scenario, controller... for run.json
     progress: object | None = None  # callable(t_rel_s, duration_s, err_norm_m) or None
+    spin_s: float = 1e-3  # poll for the next state this long before sleeping (UdpLink.recv)
 
 
 class OffboardNode:
@@ -134,9 +135,9 @@ class OffboardNode:
         last_fresh = time.monotonic()
         next_hb = last_fresh + 1.0
         stale_reported = False
-        log, stats, progress = self.log, self.stats, self.cfg.progress
+        log, stats, progress, spin_s = self.log, self.stats, self.cfg.progress, self.cfg.spin_s
         while True:
-            msgs = link.recv(0.05)
+            msgs = link.recv(0.05, spin_s)
             for m in msgs:
                 mid = m.id
                 if mid == MSG_ATTITUDE_QUATERNION:
