@@ -181,3 +181,23 @@ def fmt(x: float | None, digits: int = 4) -> str:
     if x is None or not math.isfinite(x):
         return "fail"
     return f"{x:.{digits}f}"
+
+
+def write_study_outputs(result: dict[str, Any], out_dir: str | Path, stem: str, markdown_text: str,
+                        figure, figure_name: str) -> list[Path]:
+    """JSON (everything), Markdown (the table) and, if matplotlib is installed, the figure PNG.
+
+    `figure(result, path) -> Path` draws it; a missing matplotlib (InputError) leaves the tables only."""
+    import json
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{stem}.json", out / f"{stem}.md"]
+    paths[0].write_text(json.dumps(jsonable(result), indent=1, allow_nan=False) + "\n")
+    paths[1].write_text(markdown_text)
+    try:
+        paths.append(figure(result, out / figure_name))
+    except InputError:
+        pass
+    return paths
+

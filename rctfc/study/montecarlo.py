@@ -14,7 +14,6 @@ count as +inf in the median and the worst.
 
 from __future__ import annotations
 
-import json
 import math
 import multiprocessing
 import os
@@ -37,8 +36,8 @@ from rctfc.study.common import (
     finite_or_none,
     fly,
     fmt,
-    jsonable,
     load_trajectory,
+    write_study_outputs,
 )
 from rctfc.study.figures import montecarlo_histogram
 
@@ -222,14 +221,5 @@ def markdown(result: dict[str, Any]) -> str:
 
 
 def write_outputs(result: dict[str, Any], out_dir: str | Path, stem: str = "montecarlo") -> list[Path]:
-    """JSON (everything), Markdown (the table) and, if matplotlib is installed, a histogram PNG."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"{stem}.json", out / f"{stem}.md"]
-    paths[0].write_text(json.dumps(jsonable(result), indent=1, allow_nan=False) + "\n")
-    paths[1].write_text(markdown(result))
-    try:
-        paths.append(montecarlo_histogram(result, out / f"{stem}_hist.png"))
-    except InputError:  # matplotlib missing: tables only
-        pass
-    return paths
+    """JSON (everything), Markdown (the table) and, if matplotlib is installed, the figure PNG."""
+    return write_study_outputs(result, out_dir, stem, markdown(result), montecarlo_histogram, f"{stem}_hist.png")

@@ -19,7 +19,6 @@ nonlinear loop did (RMS / max error, crash or divergence): a row *fails* as in s
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import os
 import time
@@ -28,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from rctfc.errors import InputError
-from rctfc.study.common import METRICS_FROM_S, PAPER_MISSION, fly, fmt, jsonable, load_trajectory
+from rctfc.study.common import METRICS_FROM_S, PAPER_MISSION, fly, fmt, load_trajectory, write_study_outputs
 from rctfc.study.figures import rate_study_figure
 
 RATES_HZ = (1000, 500, 250)
@@ -196,13 +195,5 @@ def markdown(result: dict[str, Any]) -> str:
 
 
 def write_outputs(result: dict[str, Any], out_dir: str | Path, stem: str = "ratestudy") -> list[Path]:
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"{stem}.json", out / f"{stem}.md"]
-    paths[0].write_text(json.dumps(jsonable(result), indent=1, allow_nan=False) + "\n")
-    paths[1].write_text(markdown(result))
-    try:
-        paths.append(rate_study_figure(result, out / f"{stem}.png"))
-    except InputError:  # matplotlib missing: tables only
-        pass
-    return paths
+    """JSON (everything), Markdown (the table) and, if matplotlib is installed, the figure PNG."""
+    return write_study_outputs(result, out_dir, stem, markdown(result), rate_study_figure, f"{stem}.png")
