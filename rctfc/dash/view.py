@@ -278,13 +278,17 @@ def link_panel(m: TelemetryModel, compact: bool = False) -> Panel:
     parts.append(Text(f"rx {lk.messages} msgs ({sum(rates.values()):.0f}/s), {lk.bytes} B, {lk.datagrams} "
                       f"datagrams, {lk.unknown} unknown"))
     vs = m.vehicle_stream()
-    loss = Text(f"loss all {lost}/{lost + received} ({ratio:.2f} %)", style="red" if lost else "")
+    # The vehicle's own stream is the link figure; forwarded senders (e.g. the controller's messages
+    # relayed by the simulator) may be a subset of what they send, so their gaps are shown apart.
+    loss = Text("loss ")
     if vs is not None:
-        loss.append(f"  vehicle {vs.sysid}/{vs.compid}: ")
+        loss.append(f"vehicle {vs.sysid}/{vs.compid}: ")
         if vs.seq.frozen:
             loss.append("seq does not increment: loss unknown", style="bold yellow")
         else:
             loss.append(f"{vs.seq.lost} ({100.0 * vs.seq.loss_ratio():.2f} %)", style="red" if vs.seq.lost else "")
+        loss.append("   ")
+    loss.append(f"all senders {lost}/{lost + received} ({ratio:.2f} %)", style="yellow" if lost else "")
     parts.append(loss)
     anybad = lk.bad_crc or lk.bad_prefix or lk.truncated or lk.bad_other
     parts.append(Text(f"bad: crc {lk.bad_crc} garbage {lk.bad_prefix} truncated {lk.truncated} other "
