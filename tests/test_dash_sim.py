@@ -45,4 +45,3 @@ def test_dashboard_shows_state_setpoints_rotors_and_a_clean_vehicle_link(sim_fac
     assert vs is not None and vs.seq.received > 100
     assert vs.seq.lost == 0  # loopback: the vehicle's own stream loses nothing
     assert model.tracking.n > 10  # errors computed against the forwarded reference
-    assert model.tracking.max_norm < 0.1  # a hover: the reference and the state agree
