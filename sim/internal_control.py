@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from rctfc.control.mixer import Mixer
+from rctfc.control.mixer import Allocator
 from rctfc.quat import Quat, Vec3, rotmat
 from rctfc.vehicle import VehicleParams
 
@@ -21,7 +21,7 @@ class HoldLandController:
 
     def __init__(self, params: VehicleParams) -> None:
         self.params = params
-        self.mixer = Mixer(params)
+        self.allocator = Allocator(params, desaturation=False)
         self.k_pos = 0.8  # 1/s, position error to velocity setpoint
         self.k_vel = 1.5  # 1/s, velocity error to acceleration
         self.k_att = 16.0  # 1/s^2, attitude error to angular acceleration
@@ -65,6 +65,4 @@ class HoldLandController:
             p.jy_kg_m2 * (self.k_att * ey - self.k_rate * omega[1]),
             p.jz_kg_m2 * (-self.k_rate * omega[2]),
         )
-        k = p.k_fw_n_s2
-        lk = p.arm_length_m * k
-        return self.mixer.update(thrust / k, tau[0] / lk, tau[1] / lk, tau[2] / (p.k_fm_m * k))  # eqs (3)-(5)
+        return self.allocator.update(thrust, tau)  # eqs (3)-(5)

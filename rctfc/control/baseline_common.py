@@ -9,7 +9,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from rctfc.control.mixer import Mixer
+from rctfc.control.mixer import Allocator  # noqa: F401 (re-exported for the baselines)
 from rctfc.errors import InputError
 from rctfc.quat import Vec3
 from rctfc.vehicle import VehicleParams
@@ -80,32 +80,6 @@ def clamp(x: float, lo: float, hi: float) -> float:
 
 
 
-class Allocator:
-    """Collective thrust (N) and body torque (N m) to rotor commands, nominal parameters only:
-    u = (f_T / k_fw, tau_x / (l k_fw), tau_y / (l k_fw), tau_z / (k_fm k_fw)) (eqs 3-5), then the
-    shared Mixer (exact inverse of eq 5). desaturation=True uses its 'prioritized' mode (thrust, then
-    roll/pitch scaled together, then yaw fitted into the rotor limits), False its plain 'clip'.
-    saturated: an input was reduced or a rotor clipped this cycle."""
-
-    def __init__(self, nominal: VehicleParams, desaturation: bool = True) -> None:
-        k = nominal.k_fw_n_s2
-        self._k_thrust = 1.0 / k
-        self._k_rp = 1.0 / (nominal.arm_length_m * k)
-        self._k_yaw = 1.0 / (nominal.k_fm_m * k)
-        self.mixer = Mixer(nominal, "prioritized" if desaturation else "clip")
-
-    @property
-    def saturated(self) -> bool:
-        return self.mixer.saturated
-
-    def reset(self) -> None:
-        self.mixer.reset()
-
-    def update(self, thrust_n: float, tau_nm: Vec3) -> tuple[float, float, float, float]:
-        k = self._k_rp
-        return self.mixer.update(
-            thrust_n * self._k_thrust, tau_nm[0] * k, tau_nm[1] * k, tau_nm[2] * self._k_yaw
-        )
 
 
 def hover_authority(p: VehicleParams, fraction: float = 1.0) -> Vec3:
