@@ -30,6 +30,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="lockstep: armed with no command this long (wall s) -> free running (default %(default)s)")
     p.add_argument("--spin-us", type=float, default=1000.0,
                    help="lockstep: poll for the command this long before sleeping, us (0: never; default %(default)s)")
+    p.add_argument("--rate", action="append", default=[], metavar="MESSAGE=HZ",
+                   help="telemetry stream rate, e.g. --rate ATTITUDE=50 (0 disables; repeatable; sim time)")
     p.add_argument("--report", default=None, metavar="PATH", help="write a JSON run report here on exit")
 
 
@@ -41,6 +43,25 @@ def _parse_home(text: str) -> Home:
     if not (-90 <= lat <= 90 and -180 <= lon <= 180):
         raise InputError(f"--home: latitude must be in [-90, 90] and longitude in [-180, 180], got {text!r}")
     return Home(lat, lon, alt)
+
+
+def _parse_rates(pairs: list[str]) -> dict[str, float]:
+    from sim.streams import DEFAULT_RATES_HZ
+
+    rates = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        name = name.strip().upper()
+        if not sep or name not in DEFAULT_RATES_HZ:
+            raise InputError(f"--rate {pair!r}: expected MESSAGE=HZ with MESSAGE one of {', '.join(DEFAULT_RATES_HZ)}")
+        try:
+            hz = float(value)
+        except ValueError:
+            hz = -1.0
+        if not 0.0 <= hz <= 1000.0:
+            raise InputError(f"--rate {pair!r}: HZ must be a number in [0, 1000] (0 disables the stream)")
+        rates[name] = hz
+    return rates
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
                          "(allowed: <= 1000 Hz, commands are matched by millisecond time stamps)")
     options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed,
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
-                         link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6)
+                         link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
+                         stream_rates_hz=_parse_rates(args.rate))
     server = SimServer(scenario, options)
 
     def stop(signum, frame):

@@ -38,7 +38,7 @@ from sim.autopilot import (
     check_actuator_command,
 )
 from sim.services import as_int
-from sim.streams import StreamSchedule
+from sim.streams import DEFAULT_RATES_HZ, StreamSchedule
 
 GCS_DRAIN_POLLS = 50
 LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC", "PING",
@@ -59,15 +59,16 @@ class SimOptions:
     link_timeout_s: float = 0.5  # lockstep: armed and silent this long (wall) -> free running
     spin_s: float = 1e-3  # lockstep: poll this long for the command before sleeping (UdpLink.recv)
     home: telemetry.Home = field(default_factory=telemetry.Home)
+    stream_rates_hz: dict[str, float] = field(default_factory=dict)  # overrides of streams.DEFAULT_RATES_HZ
 
 
 class Output:
     """One MAVLink output (the controller link or a ground station) with its own stream rates."""
 
-    def __init__(self, link: Link, is_controller: bool) -> None:
+    def __init__(self, link: Link, is_controller: bool, rates_hz: dict[str, float] | None = None) -> None:
         self.link = link
         self.is_controller = is_controller
-        self.streams = StreamSchedule()
+        self.streams = StreamSchedule(rates_hz)
         self.peer_seen = False
 
 
@@ -95,8 +96,9 @@ class SimServer:
         }
         self.stop_requested = False
         sid = options.system_id
-        self.controller = Output(open_link(options.link_url, sid, 1), True)
-        self.outputs = [self.controller] + [Output(open_link(u, sid, 1), False) for u in options.gcs_urls]
+        rates = {**DEFAULT_RATES_HZ, **options.stream_rates_hz}
+        self.controller = Output(open_link(options.link_url, sid, 1), True, rates)
+        self.outputs = [self.controller] + [Output(open_link(u, sid, 1), False, rates) for u in options.gcs_urls]
         self._polls = 0
         self._by_fd = {o.link.fileno(): o for o in self.outputs}
         self._fds = list(self._by_fd)

@@ -85,3 +85,13 @@ def test_ctrl_c_leaves_the_vehicle_safe_and_exits_130(sim_factory, tmp_path):
     sim.stop()
     rep = json.loads(report.read_text())
     assert rep["mode"] == "AUTO.LAND"  # switched from OFFBOARD by the controller on its way out
+
+
+def test_controller_flies_the_real_time_clock_too(sim_factory, tmp_path):
+    sim = sim_factory("--realtime")
+    proc = start_control(sim, tmp_path, "--duration", "3")
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out + err
+    summary = json.loads((tmp_path / "log" / "run.json").read_text())["summary"]
+    assert summary["control_cycles"] > 2500  # one cycle per 1 kHz state, paced by the wall clock
+    assert summary["tracking"]["rms_norm_m"] < 0.05

@@ -110,3 +110,37 @@ def test_fly_every_shipped_mission_short_variant(tmp_path, mission):
     assert info["summary"]["flown_s"] == pytest.approx(2.5, abs=0.002)
     assert info["summary"]["tracking"]["rms_norm_m"] < 0.2, info["summary"]["tracking"]
     assert info["simulator"]["crash"] is None and info["simulator"]["failsafes"] == 0
+
+
+def test_fly_connect_uses_a_running_simulator(sim_factory, tmp_path):
+    sim = sim_factory()
+    r = rctfc("fly", "mission/hover.yaml", "--connect", sim.connect_url, "--duration", "2", "--log", str(tmp_path))
+    assert r.returncode == 0, r.stdout + r.stderr
+    info = json.loads((only_folder(tmp_path) / "run.json").read_text())
+    assert info["connect"] == sim.connect_url and info["simulator"] is None
+    assert info["summary"]["control_cycles"] >= 1999
+    assert sim.proc.poll() is None  # fly left the simulator it did not start running
+
+
+BAD_MISSIONS = {
+    "malformed.yaml": "version: 1\nname: x\nsegments: [\n",
+    "unknown_segment.yaml": "version: 1\nname: x\nstart: ground\nsegments:\n  - type: warp\n",
+    "missing_field.yaml": "version: 1\nname: x\nstart: ground\nsegments:\n  - type: takeoff\n",
+    "impossible.yaml": ("version: 1\nname: x\nstart: ground\nsegments:\n  - type: takeoff\n    altitude_m: 1\n"
+                        "  - type: line\n    to_m: [100, 0, -1]\n    duration_s: 2\n"),
+    "unsupported.plan": json.dumps({"fileType": "Plan", "version": 1, "mission": {
+        "plannedHomePosition": [47.0, 8.0, 400.0],
+        "items": [{"type": "SimpleItem", "command": 22, "frame": 3, "params": [0, 0, 0, 0, 47.0, 8.0, 10]},
+                  {"type": "SimpleItem", "command": 178, "frame": 2, "params": [1, 5, -1, 0, 0, 0, 0]}]}}),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_MISSIONS))
+def test_fly_bad_input_gives_one_line_and_exit_2(tmp_path, name):
+    path = tmp_path / name
+    path.write_text(BAD_MISSIONS[name])
+    r = rctfc("fly", str(path), "--log", str(tmp_path / "runs"))
+    assert r.returncode == 2, r.stdout + r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0], lines
+    assert not (tmp_path / "runs").exists()  # nothing was started

@@ -330,3 +330,21 @@ def test_rearming_after_an_automatic_landing_does_not_disarm_at_once(sim_factory
     hb = recv_until(conn, lambda m: m.get_type() == "HEARTBEAT")
     assert hb.base_mode & 128
     assert ((hb.custom_mode >> 16) & 0xFF, (hb.custom_mode >> 24) & 0xFF) == (4, 3)  # AUTO.LOITER
+
+
+def test_stream_rates_from_the_command_line(sim_factory):
+    sim = sim_factory("--realtime", "--rate", "ATTITUDE=50", "--rate", "vfr_hud=0")
+    conn = peer(sim.connect_url)
+    recv_until(conn, lambda m: m.get_type() == "ATTITUDE")
+    stamps = [recv_until(conn, lambda m: m.get_type() == "ATTITUDE").time_boot_ms for _ in range(5)]
+    assert all(b - a == 20 for a, b in zip(stamps, stamps[1:], strict=False))
+    conn.mav.command_long_send(1, 1, 510, 0, 74, 0, 0, 0, 0, 0, 0)  # VFR_HUD disabled
+    assert recv_until(conn, lambda m: m.get_type() == "MESSAGE_INTERVAL").interval_us == -1
+
+
+def test_bad_stream_rate_is_a_one_line_error():
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "sim", "--rate", "NOPE=5"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2 and "--rate 'NOPE=5'" in r.stderr and len(r.stderr.strip().splitlines()) == 1
