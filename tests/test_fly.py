@@ -122,25 +122,28 @@ def test_fly_connect_uses_a_running_simulator(sim_factory, tmp_path):
     assert sim.proc.poll() is None  # fly left the simulator it did not start running
 
 
-BAD_MISSIONS = {
-    "malformed.yaml": "version: 1\nname: x\nsegments: [\n",
-    "unknown_segment.yaml": "version: 1\nname: x\nstart: ground\nsegments:\n  - type: warp\n",
-    "missing_field.yaml": "version: 1\nname: x\nstart: ground\nsegments:\n  - type: takeoff\n",
-    "impossible.yaml": ("version: 1\nname: x\nstart: ground\nsegments:\n  - type: takeoff\n    altitude_m: 1\n"
-                        "  - type: line\n    to_m: [100, 0, -1]\n    duration_s: 2\n"),
-    "unsupported.plan": json.dumps({"fileType": "Plan", "version": 1, "mission": {
+HEAD = "version: 1\nname: x\nframe: NED\nunits: {length: m, time: s, angle: deg}\nstart: ground\n"
+BAD_MISSIONS = {  # file name -> (content, what the one-line error must name)
+    "malformed.yaml": (HEAD + "segments: [\n", "malformed YAML"),
+    "unknown_segment.yaml": (HEAD + "segments:\n  - type: warp\n", "warp"),
+    "missing_field.yaml": (HEAD + "segments:\n  - type: takeoff\n", "altitude_m"),
+    "impossible.yaml": (HEAD + "segments:\n  - type: takeoff\n    altitude_m: 1\n"
+                        "  - type: line\n    to_m: [100, 0, -1]\n    duration_s: 2\n", "exceeds limits.max_speed_m_s"),
+    "unsupported.plan": (json.dumps({"fileType": "Plan", "version": 1, "mission": {
         "plannedHomePosition": [47.0, 8.0, 400.0],
         "items": [{"type": "SimpleItem", "command": 22, "frame": 3, "params": [0, 0, 0, 0, 47.0, 8.0, 10]},
                   {"type": "SimpleItem", "command": 178, "frame": 2, "params": [1, 5, -1, 0, 0, 0, 0]}]}}),
+                         "178"),
 }
 
 
 @pytest.mark.parametrize("name", sorted(BAD_MISSIONS))
 def test_fly_bad_input_gives_one_line_and_exit_2(tmp_path, name):
     path = tmp_path / name
-    path.write_text(BAD_MISSIONS[name])
+    content, expected = BAD_MISSIONS[name]
+    path.write_text(content)
     r = rctfc("fly", str(path), "--log", str(tmp_path / "runs"))
     assert r.returncode == 2, r.stdout + r.stderr
     lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and name in lines[0], lines
+    assert len(lines) == 1 and name in lines[0] and expected in lines[0], lines
     assert not (tmp_path / "runs").exists()  # nothing was started
