@@ -127,11 +127,7 @@ class SimServer:
         wall_next = time.monotonic()
         end_tick = None if self.options.duration_s is None else round(self.options.duration_s * 1e6 / self.period_us)
         while not self.stop_requested and (end_tick is None or self.tick < end_tick):
-            now = time.monotonic()
-            lockstep = self.options.lockstep and not (
-                self.autopilot.armed and now - self._last_valid_wall > self.options.link_timeout_s
-            )
-            if lockstep:
+            if self.options.lockstep and not self._free_running_now():
                 if self._wait_lockstep():
                     self._advance()
                 wall_next = time.monotonic()
