@@ -68,6 +68,8 @@ def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[
         cmd += ["--seed", str(args.seed)]
     for u in gcs_urls:
         cmd += ["--gcs", u]
+    if args.signing_key is not None:
+        cmd += ["--signing-key", args.signing_key]
     log = open(folder / "sim.log", "w")
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True, start_new_session=True,
                             env=dict(os.environ, PYTHONUNBUFFERED="1"))
@@ -183,6 +185,8 @@ def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, t
         cmd += ["--metrics-from", str(args.metrics_from)]
     if args.duration is not None:
         cmd += ["--duration", str(args.duration)]
+    if args.signing_key is not None:
+        cmd += ["--signing-key", args.signing_key]
     log = open(folder / "control.log", "w")
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))

@@ -7,7 +7,9 @@ serial devices) goes through `mavutil`. Both expose the same small API:
 - `send(*msgs)`: pack the messages into one datagram (all encoding by pymavlink);
 - `recv(timeout_s)`: wait up to `timeout_s` for input and return the parsed messages (maybe none);
 - `mav`: the pymavlink `MAVLink` encoder (use `link.mav.heartbeat_encode(...)` etc.);
-- counters `packets_in`, `packets_out`, `bad_data`; `tap(outgoing: bool, packet: bytes)` hook for logs.
+- counters `packets_in`, `packets_out`, `bad_data`; `tap(outgoing: bool, packet: bytes)` hook for logs;
+- `enable_signing(key)`: MAVLink 2 signing; then only packets signed with the key are accepted (the
+  others count as `bad_data`), so no stray sender can command the vehicle.
 
 URL forms: `udpin:HOST:PORT` (alias `udp:`) binds and answers the last sender; `udpout:HOST:PORT`
 sends to HOST:PORT from an ephemeral port. PORT 0 binds an ephemeral port (see `local_url`).
@@ -30,6 +32,36 @@ def _mav(source_system: int, source_component: int) -> mavlink.MAVLink:
     mav = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
     mav.robust_parsing = True
     return mav
+
+
+def parse_signing_key(text: str) -> bytes:
+    """A MAVLink 2 signing key: 64 hex digits, or any other passphrase (its SHA-256, as MAVProxy does)."""
+    import hashlib
+
+    t = text.strip()
+    if not t:
+        from rctfc.errors import InputError
+
+        raise InputError("--signing-key: empty (allowed: 64 hex digits or a passphrase)")
+    if len(t) == 64:
+        try:
+            return bytes.fromhex(t)
+        except ValueError:
+            pass
+    return hashlib.sha256(t.encode()).digest()
+
+
+def _signing_timestamp() -> int:
+    """MAVLink 2 signing time stamp: 10 us units since 2015-01-01 (keeps replay protection monotonic)."""
+    return int((max(time.time(), 1420070400) - 1420070400) * 1e5)
+
+
+def _apply_signing(mav: mavlink.MAVLink, key: bytes | None, sign_outgoing: bool, link_id: int) -> None:
+    mav.signing.secret_key = key
+    mav.signing.sign_outgoing = sign_outgoing and key is not None
+    mav.signing.link_id = link_id
+    mav.signing.timestamp = _signing_timestamp()
+    mav.signing.allow_unsigned_callback = None  # with a key, unsigned or badly signed packets are BAD_DATA
 
 
 def _split_host_port(url: str, rest: str) -> tuple[str, int]:
@@ -65,6 +97,13 @@ class UdpLink:
         self.packets_out = 0
         self.bad_data = 0
         self.tap: Tap | None = None
+        self.signing_key: bytes | None = None
+
+    def enable_signing(self, key: bytes, link_id: int = 0) -> None:
+        """Sign everything sent and accept only packets signed with `key` (MAVLink 2 signing)."""
+        self.signing_key = key
+        _apply_signing(self.mav, key, True, link_id)
+        _apply_signing(self._rx, key, False, link_id)
 
     @property
     def local_url(self) -> str:
@@ -150,6 +189,8 @@ class UdpLink:
         except Exception:  # pymavlink raises on some malformed input even in robust mode
             self.bad_data += 1
             self._rx = _mav(self.mav.srcSystem, self.mav.srcComponent)
+            if self.signing_key is not None:
+                _apply_signing(self._rx, self.signing_key, False, self.mav.signing.link_id)
             return []
         good = []
         for m in msgs:
@@ -191,6 +232,9 @@ class MavutilLink:
         self.bad_data = 0
         self.tap: Tap | None = None
 
+    def enable_signing(self, key: bytes, link_id: int = 0) -> None:
+        self.conn.setup_signing(key, sign_outgoing=True, link_id=link_id)
+
     @property
     def local_url(self) -> str:
         return self.url
@@ -228,14 +272,18 @@ class MavutilLink:
 Link = UdpLink | MavutilLink
 
 
-def open_link(url: str, source_system: int = 1, source_component: int = 1) -> Link:
-    """Open a MAVLink 2 endpoint for a pymavlink connection string."""
+def open_link(url: str, source_system: int = 1, source_component: int = 1, signing_key: bytes | None = None) -> Link:
+    """Open a MAVLink 2 endpoint for a pymavlink connection string, signed if a key is given."""
     scheme = url.partition(":")[0]
     if scheme in ("udpin", "udp", "udpout"):
         try:
-            return UdpLink(url, source_system, source_component)
+            link: Link = UdpLink(url, source_system, source_component)
         except OSError as e:
             from rctfc.errors import LinkError
 
             raise LinkError(f"link {url!r}: cannot open: {e.strerror or e}") from e
-    return MavutilLink(url, source_system, source_component)
+    else:
+        link = MavutilLink(url, source_system, source_component)
+    if signing_key is not None:
+        link.enable_signing(signing_key)
+    return link

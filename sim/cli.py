@@ -8,6 +8,7 @@ import signal
 import sys
 
 from rctfc.errors import InputError
+from rctfc.link import parse_signing_key
 from sim.telemetry import Home
 
 
@@ -32,6 +33,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="lockstep: poll for the command this long before sleeping, us (0: never; default %(default)s)")
     p.add_argument("--rate", action="append", default=[], metavar="MESSAGE=HZ",
                    help="telemetry stream rate, e.g. --rate ATTITUDE=50 (0 disables; repeatable; sim time)")
+    p.add_argument("--signing-key", default=None, metavar="KEY",
+                   help="MAVLink 2 signing on every link (64 hex digits or a passphrase): unsigned input is dropped")
     p.add_argument("--report", default=None, metavar="PATH", help="write a JSON run report here on exit")
 
 
@@ -83,7 +86,8 @@ def run(args: argparse.Namespace) -> int:
     options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed,
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
-                         stream_rates_hz=_parse_rates(args.rate))
+                         stream_rates_hz=_parse_rates(args.rate),
+                         signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None)
     server = SimServer(scenario, options)
 
     def stop(signum, frame):

@@ -60,6 +60,7 @@ class SimOptions:
     spin_s: float = 1e-3  # lockstep: poll this long for the command before sleeping (UdpLink.recv)
     home: telemetry.Home = field(default_factory=telemetry.Home)
     stream_rates_hz: dict[str, float] = field(default_factory=dict)  # overrides of streams.DEFAULT_RATES_HZ
+    signing_key: bytes | None = None  # MAVLink 2 signing on every output: unsigned input is dropped
 
 
 class Output:
@@ -97,8 +98,9 @@ class SimServer:
         self.stop_requested = False
         sid = options.system_id
         rates = {**DEFAULT_RATES_HZ, **options.stream_rates_hz}
-        self.controller = Output(open_link(options.link_url, sid, 1), True, rates)
-        self.outputs = [self.controller] + [Output(open_link(u, sid, 1), False, rates) for u in options.gcs_urls]
+        key = options.signing_key
+        self.controller = Output(open_link(options.link_url, sid, 1, key), True, rates)
+        self.outputs = [self.controller] + [Output(open_link(u, sid, 1, key), False, rates) for u in options.gcs_urls]
         self._polls = 0
         self._by_fd = {o.link.fileno(): o for o in self.outputs}
         self._fds = list(self._by_fd)
@@ -365,7 +367,8 @@ class SimServer:
             "mode": self.autopilot.mode_name,
             "crash": self.autopilot.crash_reason,
             "failsafes": self.autopilot.failsafe_count,
-            "counters": dict(self.counters),
+            "counters": {**self.counters, "bad_data": sum(o.link.bad_data for o in self.outputs)},
+            "signed": self.options.signing_key is not None,
             "position_ned_m": list(self.plant.pos),
         }
 

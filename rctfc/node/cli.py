@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from rctfc.errors import EXIT_INTERRUPTED, InputError, RctfcError
+from rctfc.link import parse_signing_key
 
 CONTROLLERS = ("rct", "pid", "se3")
 
@@ -22,6 +23,8 @@ def add_controller_arguments(p: argparse.ArgumentParser) -> None:
                    help="control rate in Hz (default: the scenario's control_rate_hz)")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="fly only the first S seconds of the mission (short test variants)")
+    p.add_argument("--signing-key", default=None, metavar="KEY",
+                   help="MAVLink 2 signing key shared with the vehicle (64 hex digits or a passphrase)")
     p.add_argument("--metrics-from", type=float, default=None,
                    help="tracking metrics from this mission time on, s (default: the mission's, else 0)")
 
@@ -95,6 +98,7 @@ def run(args: argparse.Namespace) -> int:
                          f"{args.stale_timeout:g} and {args.lost_timeout:g}")
     cfg = NodeConfig(link_url=args.link, heartbeat_timeout_s=args.heartbeat_timeout, metrics_from_s=metrics_from,
                      stale_s=args.stale_timeout, lost_s=args.lost_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
+                     signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None,
                      log_dir=Path(args.log) if args.log else None, run_info={**info, "link": args.link},
                      progress=_print_progress if args.progress else None)
     return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration)

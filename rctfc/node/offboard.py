@@ -50,6 +50,7 @@ class NodeConfig:
     run_info: dict = field(default_factory=dict)  # mission, scenario, controller... for run.json
     progress: object | None = None  # callable(t_rel_s, duration_s, err_norm_m) or None
     spin_s: float = 1e-3  # poll for the next state this long before sleeping (UdpLink.recv)
+    signing_key: bytes | None = None  # MAVLink 2 signing (the vehicle must use the same key)
 
 
 class OffboardNode:
@@ -76,7 +77,7 @@ class OffboardNode:
 
     # --- connection ------------------------------------------------------------------------------
     def connect(self) -> None:
-        self.link = open_link(self.cfg.link_url, 1, COMP_ONBOARD_COMPUTER)
+        self.link = open_link(self.cfg.link_url, 1, COMP_ONBOARD_COMPUTER, self.cfg.signing_key)
         if self.log is not None:
             self.link.tap = self.log.tap
         deadline = time.monotonic() + self.cfg.heartbeat_timeout_s
