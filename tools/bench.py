@@ -97,7 +97,7 @@ def lockstep_trivial_steps_s(steps: int) -> float:
         c = (0.4,) * 4 + (0.0,) * 4
         n, t0 = 0, 0.0
         while n < steps:
-            for m in link.recv(1.0):
+            for m in link.recv(1.0, 1e-3):  # spin like the controller process (UdpLink.recv)
                 if m.id == 32:  # LOCAL_POSITION_NED
                     if n == 0:
                         t0 = time.perf_counter()
