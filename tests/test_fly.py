@@ -54,6 +54,10 @@ def test_fly_hover_writes_summary_and_complete_logs(tmp_path):
     assert kinds[(1, "ATTITUDE_QUATERNION")] >= 4000  # from the vehicle
     assert kinds[(191, "SET_ACTUATOR_CONTROL_TARGET")] >= 4000  # from the controller
     assert kinds[(1, "COMMAND_ACK")] >= 2 and (1, "HEARTBEAT") in kinds
+    # pymavlink's own mavlogdump.py reads it too.
+    dump = subprocess.run([sys.executable, str(Path(sys.executable).parent / "mavlogdump.py"), "--types",
+                           "COMMAND_ACK", str(folder / "flight.tlog")], capture_output=True, text=True, timeout=120)
+    assert dump.returncode == 0 and dump.stdout.count("COMMAND_ACK") >= 2, dump.stderr
 
 
 def test_fly_max_rms_verdict_fails_with_exit_1(tmp_path):

@@ -348,3 +348,12 @@ def test_bad_stream_rate_is_a_one_line_error():
 
     r = subprocess.run([sys.executable, "-m", "sim", "--rate", "NOPE=5"], capture_output=True, text=True, timeout=30)
     assert r.returncode == 2 and "--rate 'NOPE=5'" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_realtime_speed_factor_paces_sim_time(sim_factory, tmp_path):
+    report = tmp_path / "report.json"
+    sim = sim_factory("--realtime", "--speed", "3", "--report", str(report))
+    time.sleep(1.5)
+    assert sim.stop() == 0
+    rep = json.loads(report.read_text())
+    assert rep["sim_time_s"] / rep["wall_time_s"] == pytest.approx(3.0, rel=0.25)
