@@ -122,6 +122,7 @@ class Progress:
 
 
 def run(args: argparse.Namespace) -> int:
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # even if a parent left SIGINT ignored
     return fly_flight(args)[0]
 
 

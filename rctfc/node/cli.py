@@ -118,6 +118,8 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
         raise KeyboardInterrupt
 
     old = signal.signal(signal.SIGTERM, on_term)
+    # Explicitly: a parent that started us in the background may have left SIGINT ignored.
+    old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     code, outcome = 0, "flown"
     try:
         node.connect()
@@ -130,6 +132,7 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
         print(f"rctfc control: error: {e}", file=sys.stderr)
     finally:
         signal.signal(signal.SIGTERM, old)
+        signal.signal(signal.SIGINT, old_int)
         summary = node.finish(outcome)
     if not quiet:
         from rctfc.node.flightlog import format_tracking

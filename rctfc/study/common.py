@@ -201,3 +201,20 @@ def write_study_outputs(result: dict[str, Any], out_dir: str | Path, stem: str, 
         pass
     return paths
 
+
+def run_jobs(job, jobs: list, processes: int | None) -> tuple[list, float]:
+    """Run job(j) for every j, on `processes` worker processes (default: all cores); (results, wall s).
+
+    Results come in completion order; each job returns its own index so callers can sort them."""
+    import multiprocessing
+    import os
+
+    procs = max(1, int(processes or os.cpu_count() or 1))
+    start = time.perf_counter()
+    if procs == 1:
+        done = [job(j) for j in jobs]
+    else:
+        with multiprocessing.get_context("fork").Pool(procs) as pool:
+            done = list(pool.imap_unordered(job, jobs, chunksize=1))
+    return done, time.perf_counter() - start
+

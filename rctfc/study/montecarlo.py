@@ -15,10 +15,8 @@ count as +inf in the median and the worst.
 from __future__ import annotations
 
 import math
-import multiprocessing
 import os
 import random
-import time
 from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
@@ -37,6 +35,7 @@ from rctfc.study.common import (
     fly,
     fmt,
     load_trajectory,
+    run_jobs,
     write_study_outputs,
 )
 from rctfc.study.figures import montecarlo_histogram
@@ -146,13 +145,7 @@ def run_monte_carlo(
     check_available(tuple(controllers), base.nominal, base.control_rate_hz)
     procs = max(1, int(processes or os.cpu_count() or 1))
     jobs = [(i, key, seed, dur, scenario, str(mission), float32_state) for i in range(n) for key in controllers]
-    start = time.perf_counter()
-    if procs == 1:
-        done = [_job(j) for j in jobs]
-    else:
-        with multiprocessing.get_context("fork").Pool(procs) as pool:
-            done = list(pool.imap_unordered(_job, jobs, chunksize=1))
-    wall = time.perf_counter() - start
+    done, wall = run_jobs(_job, jobs, procs)
     by_key: dict[str, list[dict[str, Any]]] = {k: [{}] * n for k in controllers}
     for run, key, res in done:
         by_key[key][run] = {"run": run, **res}

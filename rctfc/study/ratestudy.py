@@ -19,15 +19,13 @@ nonlinear loop did (RMS / max error, crash or divergence): a row *fails* as in s
 
 from __future__ import annotations
 
-import multiprocessing
 import os
-import time
 import warnings
 from pathlib import Path
 from typing import Any
 
 from rctfc.errors import InputError
-from rctfc.study.common import METRICS_FROM_S, PAPER_MISSION, fly, fmt, load_trajectory, write_study_outputs
+from rctfc.study.common import METRICS_FROM_S, PAPER_MISSION, fly, fmt, load_trajectory, run_jobs, write_study_outputs
 from rctfc.study.figures import rate_study_figure
 
 RATES_HZ = (1000, 500, 250)
@@ -119,13 +117,7 @@ def run_rate_study(
     rows = plan(sc.nominal, tuple(rates))
     jobs = [(i, row, scenario, str(mission), dur, float32_state) for i, row in enumerate(rows)]
     procs = max(1, int(processes or os.cpu_count() or 1))
-    start = time.perf_counter()
-    if procs == 1:
-        done = [_job(j) for j in jobs]
-    else:
-        with multiprocessing.get_context("fork").Pool(procs) as pool:
-            done = list(pool.imap_unordered(_job, jobs, chunksize=1))
-    wall = time.perf_counter() - start
+    done, wall = run_jobs(_job, jobs, procs)
     for i, res in done:
         rows[i].update(res)
     return {
