@@ -2,7 +2,7 @@
 
     python tools/bench.py [--repeats 5] [--json] [--quick]
 
-- plant_step_us: one Plant.step at 1 kHz, paper scenario (sinusoidal disturbances, free flight)
+- plant_step_us, plant_steps_s: one Plant.step at 1 kHz, paper scenario (sine disturbances, free flight)
 - control_step_us: one control-law update (rct, pid, se3) on a paper-sine state
 - closed_loop_steps_s: in-process closed loop (plant + RCT + reference, no UDP)
 - lockstep_trivial_steps_s: `python -m sim` process in lockstep over UDP loopback against a trivial
@@ -138,6 +138,7 @@ def main() -> int:
     q = a.quick
     res: dict[str, object] = {}
     res["plant_step_us"], _ = median_of(lambda: plant_step_us(5000 if q else 20_000), r)
+    res["plant_steps_s"] = 1e6 / res["plant_step_us"]
     for name in ("rct", "pid", "se3"):
         res[f"control_step_us_{name}"], _ = median_of(lambda name=name: control_step_us(name, 5000 if q else 20_000), r)
     res["closed_loop_steps_s"], _ = median_of(lambda: closed_loop_steps_s(2.0 if q else 10.0), r)
