@@ -98,6 +98,15 @@ class UdpLink:
         self.bad_data = 0
         self.tap: Tap | None = None
         self.signing_key: bytes | None = None
+        self._drop_p = 0.0
+        self.dropped = 0
+
+    def set_drop(self, probability: float, seed: int = 0) -> None:
+        """Fault injection: drop each datagram, sent or received, with this probability (seeded)."""
+        import random
+
+        self._drop_p = probability
+        self._rng = random.Random(seed)
 
     def enable_signing(self, key: bytes, link_id: int = 0) -> None:
         """Sign everything sent and accept only packets signed with `key` (MAVLink 2 signing)."""
@@ -129,6 +138,9 @@ class UdpLink:
     def send_bytes(self, data: bytes) -> None:
         """Send already packed MAVLink packets (e.g. forwarded ones)."""
         if self.peer is None:
+            return
+        if self._drop_p and self._rng.random() < self._drop_p:
+            self.dropped += 1
             return
         try:
             self.sock.sendto(data, self.peer)
@@ -181,6 +193,9 @@ class UdpLink:
             return []
         if self.listening:
             self.peer = addr
+        if self._drop_p and self._rng.random() < self._drop_p:
+            self.dropped += 1
+            return []
         return self._parse(data)
 
     def _parse(self, data: bytes) -> list[Message]:

@@ -35,6 +35,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="telemetry stream rate, e.g. --rate ATTITUDE=50 (0 disables; repeatable; sim time)")
     p.add_argument("--signing-key", default=None, metavar="KEY",
                    help="MAVLink 2 signing on every link (64 hex digits or a passphrase): unsigned input is dropped")
+    p.add_argument("--drop", type=float, default=0.0, metavar="P",
+                   help="fault injection: drop each controller-link datagram, either way, with probability P")
     p.add_argument("--report", default=None, metavar="PATH", help="write a JSON run report here on exit")
 
 
@@ -73,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.speed <= 0:
         raise InputError(f"--speed: must be > 0, got {args.speed}")
+    if not 0.0 <= args.drop < 1.0:
+        raise InputError(f"--drop: a probability in [0, 1), got {args.drop:g}")
     if not 1 <= args.system_id <= 255:
         raise InputError(f"--system-id: must be in 1..255, got {args.system_id}")
     scenario = load_scenario(args.scenario)
@@ -86,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed,
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
-                         stream_rates_hz=_parse_rates(args.rate),
+                         stream_rates_hz=_parse_rates(args.rate), drop_p=args.drop,
                          signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None)
     server = SimServer(scenario, options)
 

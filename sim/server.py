@@ -61,6 +61,7 @@ class SimOptions:
     home: telemetry.Home = field(default_factory=telemetry.Home)
     stream_rates_hz: dict[str, float] = field(default_factory=dict)  # overrides of streams.DEFAULT_RATES_HZ
     signing_key: bytes | None = None  # MAVLink 2 signing on every output: unsigned input is dropped
+    drop_p: float = 0.0  # fault injection on the controller link: datagram loss probability, each way
 
 
 class Output:
@@ -101,6 +102,8 @@ class SimServer:
         key = options.signing_key
         self.controller = Output(open_link(options.link_url, sid, 1, key), True, rates)
         self.outputs = [self.controller] + [Output(open_link(u, sid, 1, key), False, rates) for u in options.gcs_urls]
+        if options.drop_p > 0:
+            self.controller.link.set_drop(options.drop_p, scenario.seed)
         self._polls = 0
         self._by_fd = {o.link.fileno(): o for o in self.outputs}
         self._fds = list(self._by_fd)
@@ -367,7 +370,8 @@ class SimServer:
             "mode": self.autopilot.mode_name,
             "crash": self.autopilot.crash_reason,
             "failsafes": self.autopilot.failsafe_count,
-            "counters": {**self.counters, "bad_data": sum(o.link.bad_data for o in self.outputs)},
+            "counters": {**self.counters, "bad_data": sum(o.link.bad_data for o in self.outputs),
+                         "dropped": getattr(self.controller.link, "dropped", 0)},
             "signed": self.options.signing_key is not None,
             "position_ned_m": list(self.plant.pos),
         }

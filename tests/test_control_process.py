@@ -95,3 +95,23 @@ def test_controller_flies_the_real_time_clock_too(sim_factory, tmp_path):
     summary = json.loads((tmp_path / "log" / "run.json").read_text())["summary"]
     assert summary["control_cycles"] > 2500  # one cycle per 1 kHz state, paced by the wall clock
     assert summary["tracking"]["rms_norm_m"] < 0.05
+
+
+def test_lockstep_survives_packet_loss_with_a_bit_identical_flight(sim_factory, tmp_path):
+    """5 % of the controller link's datagrams lost each way: re-sent states and cached answers make the
+    flight the same, to the last bit, as the loss-free one."""
+    csvs, reports = [], []
+    for drop in ("0", "0.05"):
+        report = tmp_path / f"sim-{drop}.json"
+        sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report))
+        log = tmp_path / f"log-{drop}"
+        r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--link", sim.connect_url, "--mission",
+                            "mission/paper_sine.yaml", "--duration", "3", "--log", str(log)],
+                           cwd=ROOT, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stdout + r.stderr
+        sim.stop()
+        csvs.append((log / "flight.csv").read_text())
+        reports.append(json.loads(report.read_text())["counters"])
+    assert reports[1]["dropped"] > 100 and reports[1]["resends"] > 100
+    assert reports[0]["dropped"] == 0
+    assert csvs[0] == csvs[1]
