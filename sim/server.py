@@ -79,7 +79,7 @@ class SimServer:
         self.scenario = scenario
         self.options = options
         self.plant = scenario.make_plant()
-        self.sensors = scenario.make_sensors() if hasattr(scenario, "make_sensors") else None
+        self.sensors = scenario.make_sensors()
         self.autopilot = Autopilot(
             scenario.nominal,
             FailsafeConfig(failsafe_timeout_s=scenario.failsafe_timeout_s),
@@ -181,7 +181,7 @@ class SimServer:
                 return True
         self.counters["resends"] += 1
         self.stream_clock_s += self.options.resend_s
-        self._publish(state_only=False)
+        self._publish()
         return False
 
     def _wait_until(self, wall_deadline: float) -> None:
@@ -205,18 +205,15 @@ class SimServer:
         self._publish()
 
     def _report_state(self) -> None:
-        s = self.plant.vehicle_state()
-        self.reported = self.sensors.measure(s) if self.sensors is not None else s
+        self.reported = self.sensors.measure(self.plant.vehicle_state())
 
     # --- output -------------------------------------------------------------------------------
-    def _publish(self, state_only: bool = False) -> None:
+    def _publish(self) -> None:
+        """The state pair to the controller, then whatever streams are due on every output."""
         t_us = self.t_us
         t_ms = t_us // 1000
         ctrl = self.controller
-        if ctrl.link.send(*telemetry.state_pair(ctrl.link.mav, self.reported, t_ms)) and not ctrl.peer_seen:
-            ctrl.peer_seen = True
-        if state_only:
-            return
+        ctrl.link.send(*telemetry.state_pair(ctrl.link.mav, self.reported, t_ms))
         for out in self.outputs:
             due = out.streams.due(self.stream_clock_s)
             if out.is_controller:
