@@ -123,73 +123,24 @@ class OffboardNode:
     # --- the control loop --------------------------------------------------------------------------
     def run(self) -> None:
         """Fly the trajectory to its end. Raises LinkError / FlightError on loss, failsafe or crash."""
-        link, ctrl, traj = self.link, self.controller, self.trajectory
-        mav = link.mav
-        tsys = self.target_system
-        duration = self.duration_s
-        sp_period_ms = 1000.0 / self.cfg.setpoint_rate_hz
-        next_sp_ms = 0.0
-        next_progress_s = 0.0
+        link, spin_s = self.link, self.cfg.spin_s
+        self._sp_period_ms = 1000.0 / self.cfg.setpoint_rate_hz
+        self._next_sp_ms = 0.0
+        self._next_progress_s = 0.0
+        self._last_ms = -1
+        self._cached = None
         att = None
-        last_ms = -1
-        cached = None
-        last_fresh = time.monotonic()
-        next_hb = last_fresh + 1.0
+        self._last_fresh = time.monotonic()
+        next_hb = self._last_fresh + 1.0
         stale_reported = False
-        log, stats, progress, spin_s = self.log, self.stats, self.cfg.progress, self.cfg.spin_s
         while True:
-            msgs = link.recv(0.05, spin_s)
-            for m in msgs:
+            for m in link.recv(0.05, spin_s):
                 mid = m.id
                 if mid == MSG_ATTITUDE_QUATERNION:
                     att = m
                 elif mid == MSG_LOCAL_POSITION_NED:
-                    if att is None or att.time_boot_ms != m.time_boot_ms:
-                        continue
-                    t_ms = m.time_boot_ms
-                    if t_ms == last_ms and cached is not None:
-                        link.send(cached)  # the state was re-sent: answer with the same command
-                        self.resent += 1
-                        continue
-                    if t_ms < last_ms:
-                        continue
-                    last_ms = t_ms
-                    last_fresh = time.monotonic()
-                    stale_reported = False
-                    t_s = t_ms * 1e-3
-                    if self.t_start_s is None:
-                        self.t_start_s = t_s
-                    t_rel = t_s - self.t_start_s
-                    self.t_rel_s = t_rel
-                    if t_rel > duration:
+                    if att is not None and att.time_boot_ms == m.time_boot_ms and self._on_state(att, m):
                         return
-                    ref = traj.sample(t_rel)
-                    state = VehicleState(t_s, (m.x, m.y, m.z), (m.vx, m.vy, m.vz),
-                                         (att.q1, att.q2, att.q3, att.q4),
-                                         (att.rollspeed, att.pitchspeed, att.yawspeed))
-                    out = ctrl.update(state, ref)
-                    c = out.rotor_cmd
-                    cached = mav.set_actuator_control_target_encode(t_ms * 1000, 0, tsys, 1,
-                                                                    (c[0], c[1], c[2], c[3], 0.0, 0.0, 0.0, 0.0))
-                    rp = ref.pos
-                    err = (m.x - rp[0], m.y - rp[1], m.z - rp[2])
-                    if t_ms >= next_sp_ms:
-                        next_sp_ms = t_ms + sp_period_ms
-                        rv, ra = ref.vel, ref.acc
-                        link.send(cached, mav.position_target_local_ned_encode(
-                            t_ms, FRAME_LOCAL_NED, 0, rp[0], rp[1], rp[2], rv[0], rv[1], rv[2],
-                            ra[0], ra[1], ra[2], ref.yaw, ref.yaw_rate))
-                        if progress is not None and t_rel >= next_progress_s:
-                            next_progress_s = t_rel + PROGRESS_PERIOD_S
-                            progress(t_rel, duration, math.sqrt(err[0] ** 2 + err[1] ** 2 + err[2] ** 2))
-                    else:
-                        link.send(cached)
-                    self.cycles += 1
-                    stats.add(t_rel, err, out.saturated)
-                    if log is not None:
-                        q, w, qr = state.quat, state.omega_frd_rad_s, out.quat_ref
-                        log.row((t_rel, *rp, *ref.vel, m.x, m.y, m.z, m.vx, m.vy, m.vz, *q, *w, *qr, *err,
-                                 out.thrust_n, *c, int(out.saturated)))
                 else:
                     self._on_other(m)
             now = time.monotonic()
@@ -202,11 +153,59 @@ class OffboardNode:
                 raise FlightError(f"autopilot failsafe at t={self.t_rel_s:.3f} s: {self.events[-1]}")
             if not self.armed:
                 raise FlightError(f"vehicle disarmed during the mission at t={self.t_rel_s:.3f} s")
-            if now - last_fresh > self.cfg.stale_s and not stale_reported:
+            silent_s = now - self._last_fresh
+            if silent_s > self.cfg.stale_s and not stale_reported:
                 stale_reported = True
                 self.events.append(f"stale telemetry at t={self.t_rel_s:.3f} s: holding the last command")
-            if now - last_fresh > self.cfg.lost_s:
+            elif silent_s <= self.cfg.stale_s:
+                stale_reported = False
+            if silent_s > self.cfg.lost_s:
                 raise LinkError(f"telemetry lost for {self.cfg.lost_s:g} s at t={self.t_rel_s:.3f} s")
+
+    def _on_state(self, att, m) -> bool:
+        """One state pair: a control cycle, or the cached answer to a re-sent state. True at the mission end."""
+        t_ms = m.time_boot_ms
+        if t_ms == self._last_ms and self._cached is not None:
+            self.link.send(self._cached)  # the state was re-sent: answer with the same command
+            self.resent += 1
+            return False
+        if t_ms < self._last_ms:
+            return False  # stale (reordered) state
+        self._last_ms = t_ms
+        self._last_fresh = time.monotonic()
+        t_s = t_ms * 1e-3
+        if self.t_start_s is None:
+            self.t_start_s = t_s
+        t_rel = self.t_rel_s = t_s - self.t_start_s
+        if t_rel > self.duration_s:
+            return True
+        ref = self.trajectory.sample(t_rel)
+        state = VehicleState(t_s, (m.x, m.y, m.z), (m.vx, m.vy, m.vz), (att.q1, att.q2, att.q3, att.q4),
+                             (att.rollspeed, att.pitchspeed, att.yawspeed))
+        out = self.controller.update(state, ref)
+        c = out.rotor_cmd
+        mav = self.link.mav
+        self._cached = mav.set_actuator_control_target_encode(t_ms * 1000, 0, self.target_system, 1,
+                                                              (c[0], c[1], c[2], c[3], 0.0, 0.0, 0.0, 0.0))
+        rp = ref.pos
+        err = (m.x - rp[0], m.y - rp[1], m.z - rp[2])
+        if t_ms >= self._next_sp_ms:  # the reference for ground stations, at setpoint_rate_hz
+            self._next_sp_ms = t_ms + self._sp_period_ms
+            rv, ra = ref.vel, ref.acc
+            self.link.send(self._cached, mav.position_target_local_ned_encode(
+                t_ms, FRAME_LOCAL_NED, 0, rp[0], rp[1], rp[2], rv[0], rv[1], rv[2], ra[0], ra[1], ra[2],
+                ref.yaw, ref.yaw_rate))
+            if self.cfg.progress is not None and t_rel >= self._next_progress_s:
+                self._next_progress_s = t_rel + PROGRESS_PERIOD_S
+                self.cfg.progress(t_rel, self.duration_s, math.sqrt(err[0] ** 2 + err[1] ** 2 + err[2] ** 2))
+        else:
+            self.link.send(self._cached)
+        self.cycles += 1
+        self.stats.add(t_rel, err, out.saturated)
+        if self.log is not None:
+            self.log.row((t_rel, *rp, *ref.vel, m.x, m.y, m.z, m.vx, m.vy, m.vz, *state.quat,
+                          *state.omega_frd_rad_s, *out.quat_ref, *err, out.thrust_n, *c, int(out.saturated)))
+        return False
 
     def _on_other(self, m) -> None:
         mtype = m.get_type()
