@@ -191,22 +191,29 @@ class UdpLink:
                 return []
         except OSError:
             return []
-        if self.listening:
-            self.peer = addr
         if self._drop_p and self._rng.random() < self._drop_p:
             self.dropped += 1
             return []
-        return self._parse(data)
+        msgs = self._parse(data)
+        if self.listening and msgs:
+            self.peer = addr  # answer the last sender of valid MAVLink (garbage or bad signatures never redirect)
+        return msgs
+
+    def _new_parser(self) -> None:
+        self._rx = _mav(self.mav.srcSystem, self.mav.srcComponent)
+        if self.signing_key is not None:
+            _apply_signing(self._rx, self.signing_key, False, self.mav.signing.link_id)
 
     def _parse(self, data: bytes) -> list[Message]:
         try:
             msgs = self._rx.parse_buffer(data) or []
         except Exception:  # pymavlink raises on some malformed input even in robust mode
             self.bad_data += 1
-            self._rx = _mav(self.mav.srcSystem, self.mav.srcComponent)
-            if self.signing_key is not None:
-                _apply_signing(self._rx, self.signing_key, False, self.mav.signing.link_id)
+            self._new_parser()
             return []
+        if self._rx.buf_len():  # a truncated packet: a UDP datagram never continues in the next one
+            self.bad_data += 1
+            self._new_parser()
         good = []
         for m in msgs:
             if m.get_type() == "BAD_DATA":

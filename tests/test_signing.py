@@ -62,7 +62,8 @@ def _try_to_command(sim_url: str, key: bytes | None) -> tuple[bool, int]:
 def test_unsigned_or_wrongly_signed_senders_cannot_command(sim_factory, tmp_path):
     report = tmp_path / "sim.json"
     sim = sim_factory("--signing-key", KEY, "--report", str(report))
-    assert _try_to_command(sim.connect_url, None) == (False, 0)  # unsigned: no ACK, the clock never moved
+    # Unsigned: no ACK, and the vehicle does not even answer it (a stray sender never becomes the peer).
+    assert _try_to_command(sim.connect_url, None) == (False, -1)
     assert _try_to_command(sim.connect_url, parse_signing_key("wrong key")) == (False, -1)  # can't even read
     sim.stop()
     rep = json.loads(report.read_text())

@@ -357,3 +357,33 @@ def test_realtime_speed_factor_paces_sim_time(sim_factory, tmp_path):
     assert sim.stop() == 0
     rep = json.loads(report.read_text())
     assert rep["sim_time_s"] / rep["wall_time_s"] == pytest.approx(3.0, rel=0.25)
+
+
+def test_fuzzed_datagrams_are_counted_and_never_break_lockstep(sim_factory, tmp_path):
+    import random
+
+    report = tmp_path / "report.json"
+    sim = sim_factory("--report", str(report))
+    conn = peer(sim.connect_url)
+    host, port = sim.connect_url.split(":")[1:]
+    raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rng = random.Random(7)
+    tx = mavutil.mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
+    t = 0
+    for k in range(200):
+        junk = bytes(rng.randrange(256) for _ in range(rng.randrange(1, 80)))
+        if k % 3 == 0:  # a valid command with flipped bytes: bad CRC
+            buf = bytearray(tx.set_actuator_control_target_encode(t * 1000, 0, 1, 1, [0.3] * 8).pack(tx))
+            buf[rng.randrange(10, len(buf))] ^= 0xFF
+            junk = bytes(buf)
+        elif k % 3 == 1:
+            junk = b"\xfd" + junk  # looks like the start of a MAVLink 2 packet
+        raw.sendto(junk, (host, int(port)))
+        if k % 50 == 0:
+            time.sleep(0.01)  # let the junk arrive first: it must not redirect the state stream to its sender
+        t = step(conn, t)
+    raw.close()
+    assert t == 200  # every real command stepped exactly once
+    assert sim.stop() == 0
+    rep = json.loads(report.read_text())
+    assert rep["counters"]["bad_data"] >= 100 and rep["counters"]["steps"] == 200
