@@ -67,7 +67,8 @@ def test_unsigned_or_wrongly_signed_senders_cannot_command(sim_factory, tmp_path
     assert _try_to_command(sim.connect_url, parse_signing_key("wrong key")) == (False, -1)  # can't even read
     sim.stop()
     rep = json.loads(report.read_text())
-    assert not rep["armed"] and rep["counters"]["steps"] == 0 and rep["counters"]["bad_data"] > 10
+    # Both senders sent a HEARTBEAT and an arm command, all four dropped as bad data.
+    assert not rep["armed"] and rep["counters"]["steps"] == 0 and rep["counters"]["bad_data"] >= 4
 
 
 def test_signed_sender_is_accepted(sim_factory):
