@@ -151,3 +151,15 @@ def test_fly_bad_input_gives_one_line_and_exit_2(tmp_path, name):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and name in lines[0] and expected in lines[0], lines
     assert not (tmp_path / "runs").exists()  # nothing was started
+
+
+def test_fly_realtime_with_speed_factor(tmp_path):
+    r = rctfc("fly", "mission/hover.yaml", "--realtime", "--speed", "2", "--duration", "3", "--log", str(tmp_path))
+    assert r.returncode == 0, r.stdout + r.stderr
+    info = json.loads((only_folder(tmp_path) / "run.json").read_text())
+    assert info["clock"] == "realtime"
+    sim = info["simulator"]
+    assert sim["counters"]["free_run_steps"] == 0 and sim["counters"]["steps"] >= 3000
+    flying_wall_s = sim["wall_time_s"] - 0.5  # less start-up and arming
+    assert 1.0 < flying_wall_s < 3.0  # 3 s of mission at twice real time: about 1.5 s
+    assert info["summary"]["tracking"]["rms_norm_m"] < 0.05
