@@ -66,6 +66,8 @@ def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[
         cmd += ["--realtime", "--speed", str(args.speed)]
     if args.seed is not None:
         cmd += ["--seed", str(args.seed)]
+    if args.rate is not None:  # the simulator steps at the controller's rate
+        cmd += ["--control-rate", str(int(args.rate))]
     for u in gcs_urls:
         cmd += ["--gcs", u]
     if args.signing_key is not None:

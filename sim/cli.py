@@ -26,6 +26,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="stop after this much sim time (s)")
     p.add_argument("--system-id", type=int, default=1, help="MAVLink system id (default %(default)s)")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's random seed")
+    p.add_argument("--control-rate", type=int, default=None, metavar="HZ",
+                   help="override the scenario's control_rate_hz (must divide physics_rate_hz)")
     p.add_argument("--home", default="47.397742,8.545594,488.0", help="LAT,LON,ALT of the local origin")
     p.add_argument("--link-timeout", type=float, default=0.5,
                    help="lockstep: armed with no command this long (wall s) -> free running (default %(default)s)")
@@ -80,10 +82,15 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.system_id <= 255:
         raise InputError(f"--system-id: must be in 1..255, got {args.system_id}")
     scenario = load_scenario(args.scenario)
-    if args.seed is not None:
-        from dataclasses import replace
+    from dataclasses import replace
 
+    if args.seed is not None:
         scenario = replace(scenario, seed=args.seed)
+    if args.control_rate is not None:
+        if args.control_rate <= 0 or scenario.physics_rate_hz % args.control_rate:
+            raise InputError(f"--control-rate: {args.control_rate} Hz must divide the scenario's physics_rate_hz "
+                             f"({scenario.physics_rate_hz} Hz)")
+        scenario = replace(scenario, control_rate_hz=args.control_rate)
     if args.lockstep and scenario.control_rate_hz > 1000:
         raise InputError(f"{scenario.name}: control_rate_hz: {scenario.control_rate_hz} is too fast for lockstep "
                          "(allowed: <= 1000 Hz, commands are matched by millisecond time stamps)")

@@ -163,3 +163,12 @@ def test_fly_realtime_with_speed_factor(tmp_path):
     flying_wall_s = sim["wall_time_s"] - 0.5  # less start-up and arming
     assert 1.0 < flying_wall_s < 3.0  # 3 s of mission at twice real time: about 1.5 s
     assert info["summary"]["tracking"]["rms_norm_m"] < 0.05
+
+
+def test_fly_rate_sets_both_the_controller_and_the_simulator(tmp_path):
+    r = rctfc("fly", "mission/hover.yaml", "--rate", "500", "--duration", "2", "--log", str(tmp_path))
+    assert r.returncode == 0, r.stdout + r.stderr
+    info = json.loads((only_folder(tmp_path) / "run.json").read_text())
+    assert info["rate_hz"] == 500
+    assert 999 <= info["summary"]["control_cycles"] <= 1002  # one cycle per 2 ms state
+    assert info["simulator"]["counters"]["steps"] == info["summary"]["control_cycles"]

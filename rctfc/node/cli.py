@@ -20,7 +20,8 @@ def add_controller_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="controller option, e.g. --set gain_reading=literal --set g_tau=250,250,100 (repeatable)")
     p.add_argument("--rate", type=float, default=None,
-                   help="control rate in Hz (default: the scenario's control_rate_hz)")
+                   help="control rate in Hz (default: the scenario's control_rate_hz; rctfc fly also sets the "
+                        "simulator's)")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="fly only the first S seconds of the mission (short test variants)")
     p.add_argument("--signing-key", default=None, metavar="KEY",
