@@ -115,3 +115,13 @@ def test_lockstep_survives_packet_loss_with_a_bit_identical_flight(sim_factory, 
     assert reports[1]["dropped"] > 100 and reports[1]["resends"] > 100
     assert reports[0]["dropped"] == 0
     assert csvs[0] == csvs[1]
+
+
+def test_a_control_rate_unlike_the_telemetry_period_is_reported(sim_factory, tmp_path):
+    sim = sim_factory()  # 1 kHz states
+    proc = start_control(sim, tmp_path, "--duration", "1", "--rate", "500")
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out + err
+    assert "telemetry period 1 ms differs from the control rate 500 Hz" in err
+    summary = json.loads((tmp_path / "log" / "run.json").read_text())["summary"]
+    assert any("telemetry period" in e for e in summary["events"])

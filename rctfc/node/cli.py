@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
                      stale_s=args.stale_timeout, lost_s=args.lost_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
                      signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None,
                      log_dir=Path(args.log) if args.log else None, run_info={**info, "link": args.link},
-                     progress=_print_progress if args.progress else None)
+                     progress=_print_progress if args.progress else None, rate_hz=info["rate_hz"])
     return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration)
 
 

@@ -16,6 +16,7 @@ on Ctrl-C or on any error, the vehicle is disarmed if it is on the ground, else 
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,6 +52,7 @@ class NodeConfig:
     progress: object | None = None  # callable(t_rel_s, duration_s, err_norm_m) or None
     spin_s: float = 1e-3  # poll for the next state this long before sleeping (UdpLink.recv)
     signing_key: bytes | None = None  # MAVLink 2 signing (the vehicle must use the same key)
+    rate_hz: float | None = None  # the control law's rate: warn if the telemetry period differs
 
 
 class OffboardNode:
@@ -171,6 +173,8 @@ class OffboardNode:
             return False
         if t_ms < self._last_ms:
             return False  # stale (reordered) state
+        if self.cycles == 1 and self.cfg.rate_hz:
+            self._check_period(t_ms - self._last_ms)
         self._last_ms = t_ms
         self._last_fresh = time.monotonic()
         t_s = t_ms * 1e-3
@@ -206,6 +210,14 @@ class OffboardNode:
             self.log.row((t_rel, *rp, *ref.vel, m.x, m.y, m.z, m.vx, m.vy, m.vz, *state.quat,
                           *state.omega_frd_rad_s, *out.quat_ref, *err, out.thrust_n, *c, int(out.saturated)))
         return False
+
+    def _check_period(self, period_ms: int) -> None:
+        expected_ms = 1000.0 / self.cfg.rate_hz
+        if abs(period_ms - expected_ms) > 0.5:
+            text = (f"telemetry period {period_ms} ms differs from the control rate {self.cfg.rate_hz:g} Hz "
+                    f"({expected_ms:g} ms): the control law is discretised for its rate")
+            self.events.append(text)
+            print(f"rctfc control: warning: {text}", file=sys.stderr, flush=True)
 
     def _on_other(self, m) -> None:
         mtype = m.get_type()
