@@ -23,6 +23,18 @@ def qmul(a: Quat, b: Quat) -> Quat:
     )
 
 
+def qconj_mul(a: Quat, b: Quat) -> Quat:
+    """a^-1 (x) b for unit quaternions: the rotation from a to b, in a's frame (one expression, no copies)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw + ax * bx + ay * by + az * bz,
+        aw * bx - ax * bw - ay * bz + az * by,
+        aw * by + ax * bz - ay * bw - az * bx,
+        aw * bz - ax * by + ay * bx - az * bw,
+    )
+
+
 def qconj(q: Quat) -> Quat:
     return (q[0], -q[1], -q[2], -q[3])
 

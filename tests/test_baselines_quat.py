@@ -29,3 +29,12 @@ def test_from_rotmat_half_turns_and_identity() -> None:
     q = from_euler(0.3, -0.2, 2.9)  # a yaw near pi: a large off-diagonal
     assert _close(from_rotmat(rotmat(q)), q if q[0] >= 0 else tuple(-a for a in q))
     assert math.isclose(sum(a * a for a in from_rotmat(rotmat(q))), 1.0, rel_tol=1e-12)
+
+
+def test_qconj_mul_is_the_inverse_times_the_other():
+    from rctfc.quat import from_euler, qconj, qconj_mul, qmul
+
+    a, b = from_euler(0.3, -0.2, 0.5), from_euler(-0.1, 0.4, 1.2)
+    assert all(abs(x - y) < 1e-15 for x, y in zip(qconj_mul(a, b), qmul(qconj(a), b), strict=True))
+    w, *v = qconj_mul(a, a)
+    assert abs(w - 1.0) < 1e-15 and max(map(abs, v)) < 1e-15

@@ -12,7 +12,7 @@ A_tau^N = J^-1 diag(l k_fw, l k_fw, k_fm k_fw), nominal.
 from __future__ import annotations
 
 from rctfc.control.rct_filter import RCTFilter
-from rctfc.quat import Quat, Vec3
+from rctfc.quat import Quat, Vec3, qconj_mul
 from rctfc.vehicle import VehicleParams
 
 
@@ -70,13 +70,7 @@ class AttitudeControl:
     # ------------------------------------------------------------------------------------- update
     def update(self, q: Quat, w: Vec3, q_r: Quat, w_r: Vec3, w_r_dot: Vec3) -> tuple[float, float, float]:
         """(u2, u3, u4) for attitude q (body->NED), body rates w (rad/s), desired q^r, w^r, w^r'."""
-        # q_e = conj(q_r) (x) q
-        rw, rx, ry, rz = q_r
-        qw, qx, qy, qz = q
-        ew = rw * qw + rx * qx + ry * qy + rz * qz
-        ex = rw * qx - rx * qw - ry * qz + rz * qy
-        ey = rw * qy + rx * qz - ry * qw - rz * qx
-        ez = rw * qz - rx * qy + ry * qx - rz * qw
+        ew, ex, ey, ez = qconj_mul(q_r, q)  # q_e = (q^r)^-1 (x) q
         s = 2.0 if ew >= 0.0 else -2.0
         eqx, eqy, eqz = s * ex, s * ey, s * ez
         wx, wy, wz = w

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from rctfc.quat import Quat, Vec3
+from rctfc.quat import Quat, Vec3, qconj_mul
 
 ZERO3: Vec3 = (0.0, 0.0, 0.0)
 
@@ -117,12 +117,7 @@ class DesiredRate:
         if qp is None:
             return self.w, self.w_dot
         # body rate of q^r over the last period: 2 vec(qp^-1 (x) q_r) / T (shortest way)
-        pw, px, py, pz = qp
-        qw, qx, qy, qz = q_r
-        dw = pw * qw + px * qx + py * qy + pz * qz
-        dx = pw * qx - px * qw - py * qz + pz * qy
-        dy = pw * qy + px * qz - py * qw - pz * qx
-        dz = pw * qz - px * qy + py * qx - pz * qw
+        dw, dx, dy, dz = qconj_mul(qp, q_r)
         k = (2.0 if dw >= 0.0 else -2.0) / self._dt
         a = self._alpha
         b = 1.0 - a
