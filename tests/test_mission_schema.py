@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import subprocess
+import sys
 import textwrap
 from pathlib import Path
 
@@ -16,7 +17,8 @@ from rctfc.mission import Limits, check_mission, load_mission
 
 MISSION_DIR = Path(__file__).resolve().parents[1] / "mission"
 SHIPPED = sorted(p for p in MISSION_DIR.iterdir() if p.suffix in (".yaml", ".plan", ".waypoints"))
-RCTFC = "/work/venv/bin/rctfc"
+# The installed console script of the interpreter running the tests (never a path of one machine).
+RCTFC = str(Path(sys.executable).with_name("rctfc"))
 HEADER = "version: 1\nframe: NED\nunits: {length: m, time: s, angle: deg}\n"
 
 

@@ -1,6 +1,6 @@
 """Benchmark one controller update() (plain floats) on states recorded from a paper-scenario flight.
 
-    /work/venv/bin/python tools/bench_control.py [--controllers rct,pid,se3] [--repeats R] [--seconds S]
+    python tools/bench_control.py [--controllers rct,pid,se3] [--repeats R] [--seconds S]
 
 First flies the paper scenario in-process with RCT for S seconds (default 10) to record realistic
 (state, reference) pairs, then times each controller's update() over them. Prints microseconds per

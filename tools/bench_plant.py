@@ -1,6 +1,6 @@
 """Benchmark one Plant.step(dt) at 1 kHz (plain-float RK4) in the configurations the simulator uses.
 
-    /work/venv/bin/python tools/bench_plant.py [--steps N] [--repeats R]
+    python tools/bench_plant.py [--steps N] [--repeats R]
 
 Prints microseconds per step (median and best of R repeats) for: free flight without disturbance,
 the paper scenario (sinusoidal disturbances), the gusty scenario (gusts, motor lag) and resting on

@@ -1,10 +1,10 @@
 """Side-by-side with RotorPy's standard simulation loop, same run, same machine (issue 5).
 
-    /work/venv-rotorpy/bin/python tools/bench_rotorpy.py [--duration 10] [--repeats 5] [--rates 100,500]
-        [--json] [--rctfc-python /work/venv/bin/python | --no-rctfc] [--no-lockstep]
+    venv-rotorpy/bin/python tools/bench_rotorpy.py [--duration 10] [--repeats 5] [--rates 100,500]
+        [--json] [--rctfc-python PATH | --no-rctfc] [--no-lockstep]
 
-RotorPy is never a project dependency: install it in its own venv (`python -m venv /work/venv-rotorpy &&
-/work/venv-rotorpy/bin/pip install rotorpy`) and run this script with that venv's python. The rctfc rows
+RotorPy is never a project dependency: install it in its own venv (`python -m venv venv-rotorpy &&
+venv-rotorpy/bin/pip install rotorpy`) and run this script with that venv's python. The rctfc rows
 are then measured by this same script re-run with --part rctfc under rctfc's interpreter, after the
 RotorPy rows (sequentially, never concurrently: the machine has 2 cores).
 
@@ -30,6 +30,7 @@ import json
 import os
 import platform
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -39,7 +40,6 @@ from math import nan
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_RCTFC_PYTHON = "/work/venv/bin/python"
 Row = dict[str, object]
 
 
@@ -240,7 +240,8 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--rates", default="100,500", help="control rates in Hz, comma-separated")
     ap.add_argument("--part", choices=("all", "rotorpy", "rctfc"), default="all")
-    ap.add_argument("--rctfc-python", default=DEFAULT_RCTFC_PYTHON, help="interpreter with rctfc installed")
+    ap.add_argument("--rctfc-python", default=shutil.which("python") or "python",
+                    help="interpreter with rctfc installed (default: the python on PATH)")
     ap.add_argument("--no-rctfc", action="store_true", help="RotorPy rows only")
     ap.add_argument("--no-lockstep", action="store_true", help="skip the two-process lockstep rows")
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -259,7 +260,7 @@ def main() -> int:
             import rotorpy
         except ImportError:
             sys.exit(f"bench_rotorpy: rotorpy is not importable by {sys.executable} (run this script with the "
-                     "RotorPy venv's python, e.g. /work/venv-rotorpy/bin/python, or use --part rctfc)")
+                     "RotorPy venv's python, e.g. venv-rotorpy/bin/python, or use --part rctfc)")
         res["rotorpy_version"] = getattr(rotorpy, "__version__", None) or _dist_version("rotorpy")
         rows += rotorpy_rows(rates, a.duration, a.repeats)
     if a.part == "rctfc":

@@ -1,6 +1,6 @@
 """Monte Carlo study of the paper scenario (rctfc/study/montecarlo.py): N random plants per controller.
 
-    /work/venv/bin/python tools/montecarlo.py [-n 50] [--seed 0] [--duration S] [--out docs/results]
+    python tools/montecarlo.py [-n 50] [--seed 0] [--duration S] [--out docs/results]
                                               [--controllers rct,rct_off,pid,se3] [--processes P]
 
 Writes OUT/montecarlo.json (every run), OUT/montecarlo.md (the table) and OUT/montecarlo_hist.png, and

@@ -1,7 +1,7 @@
 """RCT at several control rates with the paper's g_tau and the controller's recommended g_tau
 (rctfc/study/ratestudy.py), on the paper scenario.
 
-    /work/venv/bin/python tools/rate_study.py [--rates 1000,500,250] [--duration S] [--out docs/results]
+    python tools/rate_study.py [--rates 1000,500,250] [--duration S] [--out docs/results]
 
 Writes OUT/ratestudy.json, OUT/ratestudy.md and OUT/ratestudy.png and prints the table with the wall time.
 """
