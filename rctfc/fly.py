@@ -147,6 +147,9 @@ def fly_flight(args: argparse.Namespace, show_summary: bool = True) -> tuple[int
     mission = load_mission(args.mission)  # bad input fails here, before anything starts
     if args.speed <= 0:
         raise InputError(f"--speed: must be > 0, got {args.speed:g}")
+    from sim.cli import check_seed
+
+    check_seed(args.seed)
     scenario = args.scenario or mission.scenario or "nominal"
     if args.connect is None:
         from sim.scenario import load_scenario

@@ -42,6 +42,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--report", default=None, metavar="PATH", help="write a JSON run report here on exit")
 
 
+def check_seed(seed: int | None) -> None:
+    """--seed: None or 0 .. MAX_SEED (InputError otherwise)."""
+    from sim.scenario import MAX_SEED
+
+    if seed is not None and not 0 <= seed <= MAX_SEED:
+        raise InputError(f"--seed: {seed} is out of range (allowed: an integer 0 .. {MAX_SEED})")
+
+
 def _parse_home(text: str) -> Home:
     try:
         lat, lon, alt = (float(x) for x in text.split(","))
@@ -81,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--drop: a probability in [0, 1), got {args.drop:g}")
     if not 1 <= args.system_id <= 255:
         raise InputError(f"--system-id: must be in 1..255, got {args.system_id}")
+    check_seed(args.seed)
     scenario = load_scenario(args.scenario)
     from dataclasses import replace
 

@@ -18,6 +18,7 @@ from typing import NoReturn
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
+from rctfc import inputfile
 from rctfc.errors import InputError
 from rctfc.quat import Quat, Vec3, from_euler
 from rctfc.vehicle import VehicleParams
@@ -25,6 +26,7 @@ from sim.disturbance import SIGNAL_TYPES, DisturbanceConfig, SignalConfig
 from sim.plant import GroundConfig, InitialState, Plant
 from sim.sensors import SensorModel, SensorNoiseConfig
 
+MAX_SEED = 2**32 - 1  # seeds are 0 .. 2^32 - 1 (documented; like numpy's)
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 UNCERTAIN_PARAMS = ("mass_kg", "jx_kg_m2", "jy_kg_m2", "jz_kg_m2", "arm_length_m", "k_fm_m", "k_fw_n_s2")
 VEHICLE_KEYS = tuple(f.name for f in fields(VehicleParams))
@@ -112,6 +114,9 @@ def list_scenarios() -> list[str]:
 
 def resolve_scenario_path(name_or_path: str | os.PathLike[str]) -> Path:
     s = os.fspath(name_or_path)
+    if Path(s).is_dir():
+        raise InputError(f"{s}: is a directory, not a scenario file (allowed: a scenario .yaml file or one of: "
+                         f"{', '.join(list_scenarios())})")
     if os.sep in s or "/" in s or s.endswith((".yaml", ".yml")):
         p = Path(s)
         if not p.is_file():
@@ -134,17 +139,14 @@ def _display(p: Path) -> str:
 def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
     path = resolve_scenario_path(name_or_path)
     src = _display(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{src}: cannot read: {e}") from e
+    text = inputfile.read_text(path, src, "a scenario .yaml file")
     return parse_scenario(text, src, path)
 
 
 def parse_scenario(text: str, src: str = "<scenario>", path: Path | None = None) -> Scenario:
     """Parse scenario YAML text; src names the file in error messages."""
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = inputfile.compose(text, src)
     except yaml.MarkedYAMLError as e:
         line = e.problem_mark.line + 1 if e.problem_mark else 1
         raise InputError(f"{src}:{line}: YAML syntax error: {e.problem}") from e
@@ -157,7 +159,7 @@ def parse_scenario(text: str, src: str = "<scenario>", path: Path | None = None)
     default_name = path.stem if path is not None else "scenario"
     name = r.text(top["name"][1], "name") if "name" in top else default_name
     description = r.text(top["description"][1], "description") if "description" in top else ""
-    seed = r.integer(top["seed"][1], "seed", ge=0) if "seed" in top else 0
+    seed = r.integer(top["seed"][1], "seed", ge=0, le=MAX_SEED) if "seed" in top else 0
 
     nominal, vehicle_node = _vehicle(r, top.get("vehicle"))
     factors = _uncertainty(r, top.get("uncertainty"))

@@ -152,7 +152,7 @@ BAD = [
     ),
     ("disturbance:\n  force:\n    w: {type: none}\n", 3, "disturbance.force.w: unknown key (allowed: x, y, z)"),
     ("sensors:\n  pos_std_m: -0.1\n", 2, "sensors.pos_std_m: -0.1 out of range (allowed: >= 0)"),
-    ("seed: -1\n", 1, "seed: -1 out of range (allowed: >= 0)"),
+    ("seed: -1\n", 1, "seed: -1 out of range (allowed: >= 0 and <= 4294967295)"),
     ("seed: 1\nseed: 2\n", 2, "seed: duplicate key"),
     ("name: [a]\n", 1, "name: expected a string, got a list"),
     ("vehicle:\n  mass_kg: [2\n", 3, "YAML syntax error"),

@@ -42,6 +42,12 @@ DEFAULT_SPEED_M_S = {"takeoff": 1.0, "line": 1.0, "land": 0.5, "waypoints": 1.0}
 DEFAULT_RAMP_S = 3.0
 DEFAULT_SINE_RAMP_S = 4.0
 DEFAULT_CORRIDOR_M = 1.0  # waypoints: max distance of the path from the straight legs
+# Documented maxima (docs/MISSIONS.md): they bound the time and memory a check can take.
+MAX_MISSION_S = 3600.0  # the whole mission, and so each segment
+MAX_SEGMENTS = 200
+MAX_WAYPOINTS = 50  # points_m per waypoints segment (a dense minimum-snap solve, 8 unknowns per leg)
+MAX_CORRIDOR_POINTS = 120  # points after max_deviation_m has added midpoints on the legs
+MAX_RAMP_S = 60.0  # ramp_s, ramp_in_s, ramp_out_s
 
 
 @dataclass
@@ -64,7 +70,7 @@ def _timing(r: Reader, distance_m: float, kind: str) -> float | None:
     if len(r.problems) > n0:
         return None
     if key == "duration_s":
-        return r.number("duration_s", lo=0.0, lo_open=True, unit="s")
+        return r.number("duration_s", lo=0.0, lo_open=True, hi=MAX_MISSION_S, unit="s")
     speed = r.number("speed_m_s", default=DEFAULT_SPEED_M_S[kind], lo=0.0, lo_open=True, unit="m/s")
     return None if speed is None else move_duration(distance_m, speed)
 
@@ -101,7 +107,7 @@ def _land(r: Reader, c: Ctx) -> Segment | None:
 
 
 def _hover(r: Reader, c: Ctx) -> Segment | None:
-    t = r.number("duration_s", lo=0.0, lo_open=True, unit="s")
+    t = r.number("duration_s", lo=0.0, lo_open=True, hi=MAX_MISSION_S, unit="s")
     yaw = r.angle("yaw")
     if t is None or c.pos is None or r.failed():
         return None
@@ -134,7 +140,7 @@ def _circle(r: Reader, c: Ctx, helix: bool) -> Segment | None:
     turns = r.number("turns", default=1.0, lo=0.0, lo_open=True)
     clockwise = r.choice("direction", ["cw", "ccw"], default="cw") == "cw"
     bearing = r.angle("center_bearing", default=0.0)
-    ramp = r.number("ramp_s", default=DEFAULT_RAMP_S, lo=0.0, lo_open=True, unit="s")
+    ramp = r.number("ramp_s", default=DEFAULT_RAMP_S, lo=0.0, lo_open=True, hi=MAX_RAMP_S, unit="s")
     climb = r.number("climb_m", unit="m") if helix else 0.0
     yaw = r.angle("yaw")
     if r.failed() or c.pos is None:
@@ -157,7 +163,7 @@ def _figure8(r: Reader, c: Ctx) -> Segment | None:
     period = r.number("period_s", lo=0.0, lo_open=True, unit="s")
     loops = r.number("loops", default=1.0, lo=0.0, lo_open=True)
     heading = r.angle("heading", default=0.0)
-    ramp = r.number("ramp_s", default=DEFAULT_RAMP_S, lo=0.0, lo_open=True, unit="s")
+    ramp = r.number("ramp_s", default=DEFAULT_RAMP_S, lo=0.0, lo_open=True, hi=MAX_RAMP_S, unit="s")
     yaw = r.angle("yaw")
     if r.failed() or c.pos is None:
         return None
@@ -171,14 +177,14 @@ def _figure8(r: Reader, c: Ctx) -> Segment | None:
 
 
 def _sine(r: Reader, c: Ctx) -> Segment | None:
-    duration = r.number("duration_s", lo=0.0, lo_open=True, unit="s")
+    duration = r.number("duration_s", lo=0.0, lo_open=True, hi=MAX_MISSION_S, unit="s")
     amp = r.numbers("amplitude_m", n=3, scalar_ok=True, lo=0.0, unit="m")
     key = r.exclusive(["omega_rad_s", "frequency_hz"], required=True)
     rate = r.numbers(key, n=3, scalar_ok=True, lo=0.0, lo_open=True,
                      unit="rad/s" if key == "omega_rad_s" else "Hz") if key else None
     phase = r.angle("phase", default=[0.0, 0.0, 0.0], per_axis=True)
-    ramp_in = r.number("ramp_in_s", default=DEFAULT_SINE_RAMP_S, lo=0.0, unit="s")
-    ramp_out = r.number("ramp_out_s", default=ramp_in, lo=0.0, unit="s")
+    ramp_in = r.number("ramp_in_s", default=DEFAULT_SINE_RAMP_S, lo=0.0, hi=MAX_RAMP_S, unit="s")
+    ramp_out = r.number("ramp_out_s", default=ramp_in, lo=0.0, hi=MAX_RAMP_S, unit="s")
     yaw = r.angle("yaw")
     if r.failed():
         return None
@@ -197,7 +203,7 @@ def _sine(r: Reader, c: Ctx) -> Segment | None:
 
 
 def _waypoints(r: Reader, c: Ctx) -> Segment | None:
-    pts = r.points("points_m")
+    pts = r.points("points_m", MAX_WAYPOINTS)
     n0 = len(r.problems)
     key = r.exclusive(["speed_m_s", "durations_s"], required=False)
     speed = durations = None
@@ -228,9 +234,9 @@ def _waypoints(r: Reader, c: Ctx) -> Segment | None:
     if durations is not None:
         return MinSnap(c.pos, pts, durations, c.yaw, yaw)
     if corridor is not None:
-        refined = corridor_points(full, corridor)
+        refined = corridor_points(full, corridor, MAX_CORRIDOR_POINTS)
         if refined is None:
-            r.bad("max_deviation_m", f"{corridor:g} m cannot be met with a few hundred added points",
+            r.bad("max_deviation_m", f"{corridor:g} m cannot be met within {MAX_CORRIDOR_POINTS} points",
                   "a larger max_deviation_m")
             return None
         full = refined

@@ -10,11 +10,12 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from rctfc import inputfile
 from rctfc.errors import InputError
-from rctfc.mission.builders import BUILDERS, COMMON_KEYS, SEGMENT_KEYS, Ctx
+from rctfc.mission.builders import BUILDERS, COMMON_KEYS, MAX_MISSION_S, MAX_SEGMENTS, SEGMENT_KEYS, Ctx
 from rctfc.mission.segments import MinSnap, Segment
 from rctfc.mission.source import Problems, Reader, Val, from_python, parse_yaml
-from rctfc.mission.trajectory import Stats, Trajectory, stats
+from rctfc.mission.trajectory import Peak, Stats, Trajectory, merge, shifted, stats, tilt_rad
 
 SCHEMA_VERSION = 1
 TOP_KEYS = ["version", "name", "description", "frame", "units", "start", "scenario", "metrics_from_s", "limits",
@@ -50,7 +51,12 @@ class Mission:
         return self.trajectory.duration_s
 
     def stats(self, dt_s: float = 0.01) -> Stats:
-        return stats(self.trajectory.sample, 0.0, self.trajectory.duration_s, dt_s)
+        """Peaks over the whole mission (per segment, see segment_stats: cost bounded per segment)."""
+        out = None
+        for seg, t0 in zip(self.segments, self.trajectory.starts_s, strict=True):
+            st = shifted(segment_stats(seg, dt_s), t0)
+            out = st if out is None else merge(out, st)
+        return out
 
     def segment_stats(self, seg: Segment, dt_s: float = 0.01) -> Stats:
         return segment_stats(seg, dt_s)
@@ -118,8 +124,24 @@ def _origin(r: Reader, problems: Problems) -> dict[str, float] | None:
 
 
 def segment_stats(seg: Segment, dt_s: float = 0.01) -> Stats:
-    """Peaks of one segment over its own duration."""
-    return stats(seg.sample, 0.0, seg.duration_s, dt_s)
+    """Peaks of one segment over its own duration, sampled in its check windows (a bounded number of
+    samples whatever its duration); a long incommensurate sine adds its analytic bound."""
+    out = None
+    for t0, t1, n in seg.check_windows(dt_s):
+        st = stats(seg.sample, t0, t1, n=n)
+        out = st if out is None else merge(out, st)
+    bound = getattr(seg, "cruise_bound", lambda: None)()
+    if bound is not None:
+        v, a, ah, ad, zmax = bound
+        t = seg.ramp_in_s
+        out = merge(out, Stats(Peak(v, t), Peak(a, t), Peak(tilt_bound(ah, ad), t), Peak(zmax, t),
+                               Peak(seg.start_pos[2] - seg.amp[2], t)))
+    return out
+
+
+def tilt_bound(acc_h_m_s2: float, acc_down_m_s2: float) -> float:
+    """The largest tilt (rad) with horizontal acceleration <= acc_h and downward acceleration <= acc_down."""
+    return tilt_rad((acc_h_m_s2, 0.0, acc_down_m_s2))
 
 
 def _check_limits(seg: Segment, t0: float, limits: Limits, start: str, problems: Problems) -> None:
@@ -176,9 +198,13 @@ def build_mission(root: Val, path: str, problems: Problems, check_limits: bool =
         r.bad("segments", "missing or empty" if segs_val is None or segs_val.v in (None, []) else
               "is not a list", "a non-empty list of segments: " + ", ".join(SEGMENT_KEYS))
         return None
+    n = len(segs_val.v)
+    if n > MAX_SEGMENTS:
+        r.bad("segments", f"has {n} segments", f"at most {MAX_SEGMENTS}")
+        return None
     segments: list[Segment] = []
     ctx = Ctx(pos=(0.0, 0.0, 0.0), yaw=0.0, index=0, last=False)
-    n = len(segs_val.v)
+    total_s = 0.0
     for i, sv in enumerate(segs_val.v):
         sr = Reader(sv, f"segments[{i}]", problems)
         ctx.index, ctx.last = i, i == n - 1
@@ -195,6 +221,11 @@ def build_mission(root: Val, path: str, problems: Problems, check_limits: bool =
             ctx.pos = None
             continue
         seg.label, seg.where = f"segments[{i}] ({kind})", sv.where
+        total_s += seg.duration_s
+        if not total_s <= MAX_MISSION_S:  # durations derived from speeds, turns, loops
+            problems.add(sv.where, seg.label, f"ends at t = {total_s:.4g} s",
+                         f"missions of at most {MAX_MISSION_S:g} s: fewer turns or loops, a higher speed")
+            return None
         segments.append(seg)
         ctx.pos, ctx.yaw = seg.end_pos, seg.end_yaw
     if problems.items:
@@ -230,12 +261,9 @@ def _read_tree(path: str, problems: Problems) -> Val | None:
 
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        problems.add(path, "", f"cannot read: {e.strerror}", "a readable mission file (.yaml, .plan, .waypoints)")
-        return None
-    except UnicodeDecodeError:
-        problems.add(path, "", "not UTF-8 text", "a mission file (.yaml, .plan, .waypoints)")
+        text = inputfile.read_text(p, path, "a mission file (.yaml, .plan, .waypoints)")
+    except InputError as e:
+        problems.items.append(str(e))
         return None
     if p.suffix.lower() == ".plan" or qgc.is_wpl(text):
         try:

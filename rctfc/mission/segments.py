@@ -19,6 +19,9 @@ from rctfc.quat import Vec3
 from rctfc.types import RefSample
 
 ZERO: Vec3 = (0.0, 0.0, 0.0)
+SINE_PERIOD_SEARCH = 64  # sine: look for a common period within this many periods of the slowest axis
+SINE_FULL_CHECK_S = 60.0  # sine: a cruise this short is sampled whole
+MAX_CHECK_SAMPLES = 6000  # per check window: the limits check costs the same for any duration
 
 
 class Segment:
@@ -51,11 +54,25 @@ class Segment:
     def sample(self, tau: float) -> RefSample:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def check_windows(self, dt_s: float) -> list[tuple[float, float, int]]:
+        """Where the limits check samples this segment: (tau0, tau1, intervals) windows whose samples
+        see every speed, acceleration and height the segment reaches. Subclasses keep the number of
+        samples bounded whatever the duration (the check's cost must not grow with mission seconds)."""
+        return [(0.0, self.duration_s, _n(self.duration_s, dt_s))]
+
+
+def _n(span_s: float, dt_s: float, cap: int = MAX_CHECK_SAMPLES) -> int:
+    """Sample intervals for a window: every dt_s, but at most cap."""
+    return max(1, min(cap, math.ceil(span_s / dt_s)))
+
 
 class Hover(Segment):
     """Hold the start position for duration_s (optionally turning yaw)."""
 
     kind = "hover"
+
+    def check_windows(self, dt_s: float) -> list[tuple[float, float, int]]:
+        return [(0.0, self.duration_s, 1)]  # at rest throughout
 
     def sample(self, tau: float) -> RefSample:
         yaw, rate = self._yaw(tau)
@@ -75,6 +92,9 @@ class Move(Segment):
     @property
     def end_pos(self) -> Vec3:
         return self._end
+
+    def check_windows(self, dt_s: float) -> list[tuple[float, float, int]]:
+        return [(0.0, self.duration_s, _n(self.duration_s, dt_s, 2000))]  # one S9 profile, scaled
 
     def sample(self, tau: float) -> RefSample:
         it = self._inv_t
@@ -169,6 +189,14 @@ class PhaseSegment(Segment):
         self.cruise_s = theta_total_rad / omega_rad_s - ramp_s
         super().__init__(start_pos, self.cruise_s + 2.0 * ramp_s, start_yaw, end_yaw)
 
+    def check_windows(self, dt_s: float) -> list[tuple[float, float, int]]:
+        """The ramps, and one period of the cruise (the shape repeats every 2 pi of theta; a helix's
+        height is monotonic, so its extremes are at the ends)."""
+        tr, cruise = self.ramp_s, self.cruise_s
+        period = min(cruise, 2.0 * math.pi / self.omega)
+        return [(0.0, tr, _n(tr, dt_s)), (tr, tr + period, _n(period, dt_s)),
+                (tr + cruise, self.duration_s, _n(tr, dt_s))]
+
     def _phase(self, tau: float) -> tuple[float, float, float, float, float]:
         """theta and its time derivatives 1..4 (rad, rad/s, ...)."""
         w, tr = self.omega, self.ramp_s
@@ -224,6 +252,40 @@ class Sine(Segment):
         self.ramp_in_s, self.ramp_out_s = ramp_in_s, ramp_out_s
         self.ends_at_rest = ramp_out_s > 0.0
         self._axes = tuple(zip(start_pos, amplitude_m, omega_rad_s, phase_rad, strict=True))
+
+    def common_period_s(self) -> float | None:
+        """The smallest T <= SINE_PERIOD_SEARCH periods of the slowest axis after which every moving axis
+        repeats, or None (incommensurate frequencies)."""
+        ws = [w for a, w in zip(self.amp, self.omega, strict=True) if a != 0.0]
+        if not ws:
+            return 0.0
+        base = 2.0 * math.pi / min(ws)
+        for k in range(1, SINE_PERIOD_SEARCH + 1):
+            cycles = [w * k * base / (2.0 * math.pi) for w in ws]
+            if all(abs(c - round(c)) < 1e-9 * max(1.0, c) for c in cycles):
+                return k * base
+        return None
+
+    def check_windows(self, dt_s: float) -> list[tuple[float, float, int]]:
+        """The ramps, and the cruise between them: one common period of the axes, or all of it when it
+        is shorter than SINE_FULL_CHECK_S (else cruise_bound() covers it)."""
+        t_in, t_out, d = self.ramp_in_s, self.ramp_out_s, self.duration_s
+        cruise = d - t_in - t_out
+        period = self.common_period_s()
+        span = min(cruise, SINE_FULL_CHECK_S if period is None else period)
+        wins = [(t_in, t_in + span, _n(span, dt_s)), (d - t_out, d, _n(t_out, dt_s))]
+        return ([(0.0, t_in, _n(t_in, dt_s))] if t_in > 0.0 else []) + wins
+
+    def cruise_bound(self) -> tuple[float, float, float, float, float] | None:
+        """Upper bounds (speed m/s, acceleration m/s^2, horizontal acc, down acc, lowest z m) over a cruise
+        that check_windows() does not sample whole (long, incommensurate frequencies), else None."""
+        cruise = self.duration_s - self.ramp_in_s - self.ramp_out_s
+        if cruise <= SINE_FULL_CHECK_S or self.common_period_s() is not None:
+            return None
+        v = [a * w for a, w in zip(self.amp, self.omega, strict=True)]
+        acc = [a * w * w for a, w in zip(self.amp, self.omega, strict=True)]
+        return (math.sqrt(sum(x * x for x in v)), math.sqrt(sum(x * x for x in acc)), math.hypot(acc[0], acc[1]),
+                acc[2], self.start_pos[2] + self.amp[2])
 
     def _envelope(self, tau: float) -> tuple[float, float, float, float, float] | None:
         """(E, E', E'', E''', E'''') or None where E = 1."""
@@ -283,6 +345,9 @@ class MinSnap(Segment):
     @property
     def end_pos(self) -> Vec3:
         return self._end
+
+    def check_windows(self, dt_s: float) -> list[tuple[float, float, int]]:
+        return [(t0, t0 + d, _n(d, dt_s, 200)) for t0, d in zip(self._starts, self.durations_s, strict=True)]
 
     def sample(self, tau: float) -> RefSample:
         i = bisect_right(self._starts, tau) - 1

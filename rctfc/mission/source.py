@@ -9,6 +9,9 @@ from typing import Any
 
 import yaml
 
+from rctfc import inputfile
+from rctfc.errors import InputError
+
 MISSING: Any = object()
 
 
@@ -40,7 +43,10 @@ _constructor = yaml.constructor.SafeConstructor()
 def parse_yaml(text: str, path: str, problems: Problems) -> Val | None:
     """YAML text to a Val tree with 1-based line numbers (yaml.compose node marks)."""
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = inputfile.compose(text, path)
+    except InputError as e:
+        problems.items.append(str(e))
+        return None
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         line = mark.line + 1 if mark is not None else 1
@@ -190,8 +196,8 @@ class Reader:
         out = [self._num(item, f"{self.field(key)}[{i}]", lo, None, lo_open, unit) for i, item in enumerate(val.v)]
         return None if any(x is None for x in out) else out  # type: ignore[return-value]
 
-    def points(self, key: str) -> list[tuple[float, float, float]] | None:
-        """A non-empty list of [north, east, down] positions (m)."""
+    def points(self, key: str, max_n: int) -> list[tuple[float, float, float]] | None:
+        """A non-empty list of at most max_n [north, east, down] positions (m)."""
         if key not in self.d:
             self.problems.add(self.m.where, self.field(key), "missing", "a list of [north, east, down] in m")
             return None
@@ -199,6 +205,10 @@ class Reader:
         if not isinstance(val.v, list) or not val.v:
             self.problems.add(val.where, self.field(key), f"is {type_name(val.v)}",
                               "a non-empty list of [north, east, down] in m")
+            return None
+        if len(val.v) > max_n:
+            self.problems.add(val.where, self.field(key), f"has {len(val.v)} points",
+                              f"at most {max_n} per waypoints segment; split it into several segments")
             return None
         out = []
         for i, item in enumerate(val.v):

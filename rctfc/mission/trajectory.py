@@ -74,9 +74,28 @@ class Stats:
     min_z_m: Peak  # highest point
 
 
-def stats(sample, t0_s: float, t1_s: float, dt_s: float = 0.005) -> Stats:
-    """Peak speed, acceleration, tilt and z of sample(t) over [t0_s, t1_s] (both ends included)."""
-    n = max(1, math.ceil((t1_s - t0_s) / dt_s))
+def merge(a: Stats, b: Stats) -> Stats:
+    """The peaks of two windows together."""
+    def hi(p: Peak, q: Peak) -> Peak:
+        return q if q.value > p.value else p
+
+    def lo(p: Peak, q: Peak) -> Peak:
+        return q if q.value < p.value else p
+
+    return Stats(hi(a.speed_m_s, b.speed_m_s), hi(a.acc_m_s2, b.acc_m_s2), hi(a.tilt_rad, b.tilt_rad),
+                 hi(a.max_z_m, b.max_z_m), lo(a.min_z_m, b.min_z_m))
+
+
+def shifted(s: Stats, dt_s: float) -> Stats:
+    """The same peaks with their times moved by dt_s."""
+    return Stats(*(Peak(p.value, p.t_s + dt_s) for p in (s.speed_m_s, s.acc_m_s2, s.tilt_rad, s.max_z_m, s.min_z_m)))
+
+
+def stats(sample, t0_s: float, t1_s: float, dt_s: float = 0.005, n: int | None = None) -> Stats:
+    """Peak speed, acceleration, tilt and z of sample(t) over [t0_s, t1_s] (both ends included), in n
+    intervals (default: every dt_s)."""
+    if n is None:
+        n = max(1, math.ceil((t1_s - t0_s) / dt_s))
     best = {"v": Peak(-1.0, t0_s), "a": Peak(-1.0, t0_s), "tilt": Peak(-1.0, t0_s),
             "zmax": Peak(-math.inf, t0_s), "zmin": Peak(math.inf, t0_s)}
     for k in range(n + 1):
