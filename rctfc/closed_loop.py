@@ -1,8 +1,9 @@
 """In-process closed loop: controller and plant in one process, same exchange as lockstep MAVLink.
 
 At each control instant t_k the controller sees the (sensor-model) state at t_k and the reference at t_k;
-its command is applied over [t_k, t_k+1) (zero-order hold, no extra delay), integrated with
-physics_rate / control_rate plant substeps. Metrics: RMS and max position error per axis over t >= t_from.
+its command is applied over [t_k, t_k+1) (zero-order hold), integrated with physics_rate / control_rate
+plant substeps; the scenario's transport delays and sensor latency shift both exactly as in the
+simulator process (sim/rig.py). Metrics: RMS and max position error per axis over t >= t_from.
 
 Also SineReference: the paper scenario's reference p^r = A sin(w t + phase) + offset per axis (NED),
 faded in with a septic (C3) blend over ramp_s so that it starts at rest (NOTES.md, paper scenario).
@@ -146,8 +147,8 @@ def run_closed_loop(
     sub = phys_hz // ctrl_hz
     dt_phys = 1.0 / phys_hz
     n = int(round(dur * ctrl_hz))
-    plant = scenario.make_plant(seed)
-    sensors = scenario.make_sensors(seed)
+    rig = scenario.make_rig(seed, ctrl_hz)  # plant + transport delays + sensors, as the simulator process
+    plant = rig.plant
     controller.reset()
     rec_t, rec_ref, rec_pos, rec_vel, rec_q, rec_w, rec_qr, rec_c, rec_sat = ([] for _ in range(9))
     rec_extra: dict[str, list[float]] = {k: [] for k in extra_keys}
@@ -157,8 +158,8 @@ def run_closed_loop(
         t = k / ctrl_hz
         true_state = plant.vehicle_state()
         ref = trajectory.sample(t)
-        out = controller.update(sensors.measure(true_state), ref)
-        plant.command_rotors(out.rotor_cmd)
+        out = controller.update(rig.measure(), ref)
+        rig.command(out.rotor_cmd)
         rec_t.append(t)
         rec_ref.append(ref.pos)
         rec_pos.append(true_state.pos_ned_m)
@@ -170,8 +171,7 @@ def run_closed_loop(
         rec_sat.append(out.saturated)
         for key in extra_keys:
             rec_extra[key].append(out.extra.get(key, math.nan))
-        for _ in range(sub):
-            plant.step(dt_phys)
+        rig.advance(sub, dt_phys)
         if plant.crashed and crashed is None:
             crashed, crash_t = plant.crashed, plant.t_s
             if stop_on_crash:

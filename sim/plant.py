@@ -89,6 +89,22 @@ def _check_vec(name: str, v: tuple[float, ...], n: int) -> tuple[float, ...]:
     return tuple(float(a) for a in v)
 
 
+def _lag_slew(w0: float, wc: float, t: float, tau: float, slew: float) -> float:
+    """Rotor speed after t s of w' = clip((wc - w) / tau, -slew, slew) from w0 (exact, piecewise)."""
+    e0 = wc - w0
+    ae = abs(e0)
+    lin = ae - tau * slew  # error left to cover at the slew rate before the lag takes over
+    if lin > 0.0:
+        t1 = lin / slew
+        if t < t1:
+            return w0 + math.copysign(slew * t, e0)
+        t -= t1
+        ae = tau * slew
+    if tau <= 0.0:
+        return wc
+    return wc - math.copysign(ae * math.exp(-t / tau), e0)
+
+
 def _deriv(
     vx: float, vy: float, vz: float,
     qw: float, qx: float, qy: float, qz: float,
@@ -127,10 +143,12 @@ class Plant:
         params: VehicleParams,
         *,
         motor_tau_s: float = 0.0,
+        motor_slew_rad_s2: float = 0.0,
         disturbance: DisturbanceLike | None = None,
         ground: GroundConfig = GroundConfig(),
         initial: InitialState = InitialState(),
         crash_tilt_rad: float | None = math.pi / 2,
+        air_start_hover: bool = False,
     ) -> None:
         for name in ("mass_kg", "jx_kg_m2", "jy_kg_m2", "jz_kg_m2", "arm_length_m", "k_fm_m", "k_fw_n_s2"):
             if not getattr(params, name) > 0.0:
@@ -140,10 +158,15 @@ class Plant:
         if not motor_tau_s >= 0.0:
             raise ValueError(f"motor_tau_s must be >= 0, got {motor_tau_s!r}")
         self.params = params
+        if not motor_slew_rad_s2 >= 0.0:
+            raise ValueError(f"motor_slew_rad_s2 must be >= 0, got {motor_slew_rad_s2!r}")
         self.motor_tau_s = float(motor_tau_s)
+        self.motor_slew_rad_s2 = float(motor_slew_rad_s2)  # 0 = no slew limit
+        self._ideal_rotors = self.motor_tau_s <= 0.0 and self.motor_slew_rad_s2 <= 0.0
         self.disturbance = disturbance
         self.ground = ground
         self.crash_tilt_rad = crash_tilt_rad
+        self.air_start_hover = bool(air_start_hover)
         self._cos_crash_tilt = math.cos(crash_tilt_rad) if crash_tilt_rad is not None else -2.0
         jx, jy, jz = params.jx_kg_m2, params.jy_kg_m2, params.jz_kg_m2
         self._c = ((jy - jz) / jx, (jz - jx) / jy, (jx - jy) / jz)
@@ -178,6 +201,12 @@ class Plant:
                 raise ValueError(f"initial position z = {self.pos[2]} m is below the ground at z = {g.z_m} m")
             if dz > -1e-9:
                 self._settle_on_ground()
+        if self.air_start_hover and not self.on_ground:
+            # air start: the rotors already spin at the true plant's hover speed (no drop while a
+            # lagging motor spins up), held until the first command (scenarios ask for this)
+            p = self.params
+            w = min(max(math.sqrt(p.mass_kg * p.g_m_s2 / (4.0 * p.k_fw_n_s2)), p.w_min_rad_s), p.w_max_rad_s)
+            self.rotor_w = self._cmd_w = (w, w, w, w)
 
     def snapshot(self) -> PlantSnapshot:
         return PlantSnapshot(
@@ -227,7 +256,7 @@ class Plant:
             self.cmd_saturated = False
         else:
             self._set_command(c)
-        if self.motor_tau_s <= 0.0:  # ideal rotors are at the commanded speed at once
+        if self._ideal_rotors:  # ideal rotors are at the commanded speed at once
             self.rotor_w = ZERO4 if self.crashed else self._cmd_w
 
     def _set_command(self, c: tuple[float, ...]) -> None:
@@ -278,12 +307,18 @@ class Plant:
         return ((f1 + f2 + f3 + f4) / p.mass_kg, tx * ij[0], ty * ij[1], tz * ij[2])
 
     def _rotor_speeds(self, dt: float) -> tuple[Rotor4, Rotor4, Rotor4]:
-        """Rotor speeds at t, t + dt/2, t + dt: exact solution of the first-order lag w' = (w_c - w)/tau."""
+        """Rotor speeds at t, t + dt/2, t + dt: exact solution of the first-order lag w' = (w_c - w)/tau,
+        or with a slew limit, of w' = clip((w_c - w)/tau, -S, S) (tau = 0: w moves at S to w_c)."""
         wc = ZERO4 if self.crashed else self._cmd_w
         tau = self.motor_tau_s
-        if tau <= 0.0:
+        if self._ideal_rotors:
             return wc, wc, wc
         w0 = self.rotor_w
+        if self.motor_slew_rad_s2 > 0.0:
+            sl = self.motor_slew_rad_s2
+            wh = tuple(_lag_slew(w, c, 0.5 * dt, tau, sl) for c, w in zip(wc, w0, strict=True))
+            w1 = tuple(_lag_slew(w, c, dt, tau, sl) for c, w in zip(wc, w0, strict=True))
+            return w0, wh, w1  # type: ignore[return-value]
         eh = math.exp(-0.5 * dt / tau)
         e1 = eh * eh
         wh = tuple(c + (w - c) * eh for c, w in zip(wc, w0, strict=True))

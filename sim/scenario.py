@@ -24,7 +24,7 @@ from rctfc.quat import Quat, Vec3, from_euler
 from rctfc.vehicle import VehicleParams
 from sim.disturbance import SIGNAL_TYPES, DisturbanceConfig, SignalConfig
 from sim.plant import GroundConfig, InitialState, Plant
-from sim.sensors import SensorModel, SensorNoiseConfig
+from sim.sensors import VEL_SOURCES, SensorModel, SensorNoiseConfig
 
 MAX_SEED = 2**32 - 1  # seeds are 0 .. 2^32 - 1 (documented; like numpy's)
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -41,8 +41,9 @@ SIGNAL_REQUIRED: dict[str, tuple[str, ...]] = {
 }
 TOP_KEYS = (
     "name", "description", "seed", "vehicle", "uncertainty", "motor", "disturbance", "sensors", "ground",
-    "crash", "initial", "physics_rate_hz", "control_rate_hz", "failsafe_timeout_s",
+    "crash", "initial", "physics_rate_hz", "control_rate_hz", "failsafe_timeout_s", "transport",
 )
+TRANSPORT_KEYS = ("sensor_delay_s", "actuator_delay_s")
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,9 @@ class Scenario:
     uncertainty: dict[str, float] = field(default_factory=dict)  # per-parameter factor true/nominal
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     motor_tau_s: float = 0.0
+    motor_slew_rad_s2: float = 0.0  # rotor slew limit |w'| (rad/s^2), 0 = none
+    sensor_delay_s: float = 0.0  # transport delay sensors -> controller (sim.rig.Rig)
+    actuator_delay_s: float = 0.0  # transport delay controller -> rotors
     sensors: SensorNoiseConfig = field(default_factory=SensorNoiseConfig)
     ground: GroundConfig = field(default_factory=GroundConfig)
     initial: InitialState = field(default_factory=InitialState)
@@ -96,14 +100,23 @@ class Scenario:
         return Plant(
             self.true,
             motor_tau_s=self.motor_tau_s,
+            motor_slew_rad_s2=self.motor_slew_rad_s2,
             disturbance=self.disturbance.build(s),
             ground=self.ground,
             initial=self.initial,
             crash_tilt_rad=math.radians(self.crash_tilt_deg),
+            air_start_hover=True,
         )
 
-    def make_sensors(self, seed: int | None = None) -> SensorModel:
-        return SensorModel(self.sensors, self.seed if seed is None else seed)
+    def make_sensors(self, seed: int | None = None, rate_hz: float | None = None) -> SensorModel:
+        """The sensor model sampled at rate_hz (default: the control rate)."""
+        return SensorModel(self.sensors, self.seed if seed is None else seed, rate_hz or self.control_rate_hz)
+
+    def make_rig(self, seed: int | None = None, control_rate_hz: int | None = None):  # noqa: ANN201
+        """Plant + transport delays + sensors (sim.rig.Rig), as both loops fly it."""
+        from sim.rig import Rig
+
+        return Rig(self, seed, control_rate_hz)
 
 
 # ------------------------------------------------------------------------------------------ files
@@ -165,11 +178,13 @@ def parse_scenario(text: str, src: str = "<scenario>", path: Path | None = None)
     factors = _uncertainty(r, top.get("uncertainty"))
     true = nominal.scaled(**factors)
 
-    motor_tau_s = 0.0
+    motor_tau_s = motor_slew = 0.0
     if "motor" in top:
-        m = r.mapping(top["motor"][1], "motor", ("tau_s",))
+        m = r.mapping(top["motor"][1], "motor", ("tau_s", "slew_rad_s2"))
         if "tau_s" in m:
             motor_tau_s = r.number(m["tau_s"][1], "motor.tau_s", ge=0.0, le=10.0)
+        if "slew_rad_s2" in m:
+            motor_slew = r.number(m["slew_rad_s2"][1], "motor.slew_rad_s2", ge=0.0)
 
     disturbance = _disturbance(r, top.get("disturbance"))
     sensors = _sensors(r, top.get("sensors"))
@@ -206,10 +221,25 @@ def parse_scenario(text: str, src: str = "<scenario>", path: Path | None = None)
     failsafe = 0.5
     if "failsafe_timeout_s" in top:
         failsafe = r.number(top["failsafe_timeout_s"][1], "failsafe_timeout_s", gt=0.0, le=3600.0)
+    delays = {k: 0.0 for k in TRANSPORT_KEYS}
+    if "transport" in top:
+        tm = r.mapping(top["transport"][1], "transport", TRANSPORT_KEYS)
+        for k, (_, v) in tm.items():
+            delays[k] = _whole_steps(r, v, f"transport.{k}", physics_hz)
+    if "sensors" in top:
+        sm = r.mapping(top["sensors"][1], "sensors", SENSOR_KEYS)
+        if "latency_s" in sm:
+            _whole_steps(r, sm["latency_s"][1], "sensors.latency_s", physics_hz)
+        if "estimator_bandwidth_rad_s" in sm and not sensors.estimator_bandwidth_rad_s < 0.5 * control_hz:
+            r.fail(sm["estimator_bandwidth_rad_s"][1], "sensors.estimator_bandwidth_rad_s",
+                   f"{sensors.estimator_bandwidth_rad_s:g} too fast for control_rate_hz = {control_hz} "
+                   f"(allowed: > 0 and < {0.5 * control_hz:g})")
 
     return Scenario(
         name=name, description=description, nominal=nominal, true=true, uncertainty=factors,
-        disturbance=disturbance, motor_tau_s=motor_tau_s, sensors=sensors, ground=ground, initial=initial,
+        disturbance=disturbance, motor_tau_s=motor_tau_s, motor_slew_rad_s2=motor_slew,
+        sensor_delay_s=delays["sensor_delay_s"], actuator_delay_s=delays["actuator_delay_s"], sensors=sensors,
+        ground=ground, initial=initial,
         physics_rate_hz=physics_hz, control_rate_hz=control_hz, failsafe_timeout_s=failsafe,
         crash_tilt_deg=crash_tilt, seed=seed, source=path,
     )
@@ -281,12 +311,32 @@ def _disturbance(r: _Reader, item: tuple[Node, Node] | None) -> DisturbanceConfi
     return DisturbanceConfig(force=chans["force"], torque=chans["torque"], ramp_s=ramp_s)  # type: ignore[arg-type]
 
 
+SENSOR_KEYS = tuple(f.name for f in fields(SensorNoiseConfig))
+
+
 def _sensors(r: _Reader, item: tuple[Node, Node] | None) -> SensorNoiseConfig:
     if item is None:
         return SensorNoiseConfig()
-    keys = tuple(f.name for f in fields(SensorNoiseConfig))
-    m = r.mapping(item[1], "sensors", keys)
-    return SensorNoiseConfig(**{k: r.number(v, f"sensors.{k}", ge=0.0) for k, (_, v) in m.items()})
+    m = r.mapping(item[1], "sensors", SENSOR_KEYS)
+    vals: dict[str, object] = {}
+    for k, (_, v) in m.items():
+        if k == "vel_source":
+            vals[k] = r.choice(v, "sensors.vel_source", VEL_SOURCES)
+        elif k == "estimator_bandwidth_rad_s":
+            vals[k] = r.number(v, f"sensors.{k}", gt=0.0)
+        else:
+            vals[k] = r.number(v, f"sensors.{k}", ge=0.0)
+    return SensorNoiseConfig(**vals)  # type: ignore[arg-type]
+
+
+def _whole_steps(r: _Reader, node: Node, path: str, physics_hz: int) -> float:
+    """A delay in seconds, >= 0, <= 1 s, and a whole number of physics steps (exact in lockstep)."""
+    x = r.number(node, path, ge=0.0, le=1.0)
+    n = x * physics_hz
+    if abs(n - round(n)) > 1e-6:
+        r.fail(node, path, f"{x:g} s is not a whole number of physics steps (allowed: a multiple of "
+               f"1/physics_rate_hz = {1.0 / physics_hz:g} s)")
+    return x
 
 
 def _initial(r: _Reader, item: tuple[Node, Node] | None, ground: GroundConfig) -> InitialState:

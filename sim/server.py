@@ -78,8 +78,8 @@ class SimServer:
     def __init__(self, scenario, options: SimOptions) -> None:
         self.scenario = scenario
         self.options = options
-        self.plant = scenario.make_plant()
-        self.sensors = scenario.make_sensors()
+        self.rig = scenario.make_rig()  # plant + transport delays + sensor model (sim/rig.py)
+        self.plant = self.rig.plant
         self.autopilot = Autopilot(
             scenario.nominal,
             FailsafeConfig(failsafe_timeout_s=scenario.failsafe_timeout_s),
@@ -193,9 +193,8 @@ class SimServer:
 
     def _advance(self) -> None:
         rotors = self.autopilot.rotor_commands(self.plant)
-        self.plant.command_rotors(rotors)
-        for _ in range(self.substeps):
-            self.plant.step(self.dt_phys_s)
+        self.rig.command(rotors)
+        self.rig.advance(self.substeps, self.dt_phys_s)
         self.tick += 1
         self.counters["steps"] += 1
         self.stream_clock_s += self.period_us * 1e-6
@@ -205,7 +204,7 @@ class SimServer:
         self._publish()
 
     def _report_state(self) -> None:
-        self.reported = self.sensors.measure(self.plant.vehicle_state())
+        self.reported = self.rig.measure()
 
     # --- output -------------------------------------------------------------------------------
     def _publish(self) -> None:

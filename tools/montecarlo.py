@@ -2,6 +2,7 @@
 
     python tools/montecarlo.py [-n 50] [--seed 0] [--duration S] [--out docs/results]
                                               [--controllers rct,rct_off,pid,se3] [--processes P]
+                                              [--scenario paper] [--onset ramp|step] [--stem NAME]
 
 Writes OUT/montecarlo.json (every run), OUT/montecarlo.md (the table) and OUT/montecarlo_hist.png, and
 prints the table with the wall time (speed is measured here, never asserted in tests).
@@ -32,12 +33,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--processes", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--exact-state", action="store_true",
                    help=f"controller sees exact doubles, not float32 as over MAVLink (outputs {STEM}_exact.*)")
+    p.add_argument("--scenario", default="paper", help="base scenario (default paper; e.g. paper_mocap)")
+    p.add_argument("--onset", choices=("ramp", "step"), default="ramp",
+                   help="disturbance onset: ramped in over 2 s (default) or steps at t = 0")
+    p.add_argument("--stem", default=None, help=f"output file stem (default {STEM}[_exact])")
     args = p.parse_args(argv)
     try:
         result = run_monte_carlo(n=args.n, seed=args.seed, duration_s=args.duration, processes=args.processes,
-                                 float32_state=not args.exact_state,
+                                 float32_state=not args.exact_state, scenario=args.scenario, onset=args.onset,
                                  controllers=tuple(c.strip() for c in args.controllers.split(",") if c.strip()))
-        paths = write_outputs(result, args.out, stem=f"{STEM}_exact" if args.exact_state else STEM)
+        stem = args.stem or (f"{STEM}_exact" if args.exact_state else STEM)
+        paths = write_outputs(result, args.out, stem=stem)
     except RctfcError as e:
         print(f"montecarlo: error: {e}", file=sys.stderr)
         return e.exit_code

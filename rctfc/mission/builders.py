@@ -18,6 +18,7 @@ from rctfc.mission.segments import (
     PhaseSegment,
     Segment,
     Sine,
+    Step,
     move_duration,
 )
 from rctfc.mission.source import Reader
@@ -37,6 +38,7 @@ SEGMENT_KEYS: dict[str, list[str]] = {
              "ramp_in_s", "ramp_out_s"],
     "waypoints": ["points_m", "speed_m_s", "durations_s", "max_deviation_m"],
     "land": ["speed_m_s", "duration_s"],
+    "step": ["to_m", "by_m", "duration_s"],
 }
 DEFAULT_SPEED_M_S = {"takeoff": 1.0, "line": 1.0, "land": 0.5, "waypoints": 1.0}
 DEFAULT_RAMP_S = 3.0
@@ -131,6 +133,22 @@ def _line(r: Reader, c: Ctx) -> Segment | None:
     if t is None or r.failed():
         return None
     return Move("line", p, end, t, c.yaw, yaw)  # type: ignore[arg-type]
+
+
+def _step(r: Reader, c: Ctx) -> Segment | None:
+    """A raw position step (not smooth: segments.Step), then a hold of duration_s."""
+    key = r.exclusive(["to_m", "by_m"], required=True)
+    vec = r.numbers(key, n=3, unit="m") if key else None
+    t = r.number("duration_s", lo=0.0, lo_open=True, unit="s")
+    yaw = r.angle("yaw")
+    if vec is None or t is None or c.pos is None or r.failed():
+        return None
+    p = c.pos
+    end = tuple(vec) if key == "to_m" else (p[0] + vec[0], p[1] + vec[1], p[2] + vec[2])
+    if math.dist(p, end) < 1e-6:
+        r.bad(key, "zero-size step (ends where it starts)", "a different end point, or use hover")
+        return None
+    return Step(p, end, t, c.yaw, yaw)  # type: ignore[arg-type]
 
 
 def _circle(r: Reader, c: Ctx, helix: bool) -> Segment | None:
@@ -252,6 +270,7 @@ BUILDERS = {
     "takeoff": _takeoff,
     "hover": _hover,
     "line": _line,
+    "step": _step,
     "circle": lambda r, c: _circle(r, c, helix=False),
     "helix": lambda r, c: _circle(r, c, helix=True),
     "figure8": _figure8,

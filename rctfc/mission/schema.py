@@ -245,8 +245,13 @@ def build_mission(root: Val, path: str, problems: Problems, check_limits: bool =
 
 
 def _assert_joins(traj: Trajectory) -> None:
-    """Internal consistency: each segment starts exactly where (and as) the previous one ended."""
+    """Internal consistency: each segment starts exactly where (and as) the previous one ended (a `step`
+    jumps on purpose: only its start_pos must match)."""
     for a, b in zip(traj.segments, traj.segments[1:], strict=False):
+        if b.kind == "step":
+            if math.dist(a.sample(a.duration_s).pos, b.start_pos) > 1e-6:
+                raise AssertionError(f"step {b.label} does not start where {a.label} ends")
+            continue
         ra, rb = a.sample(a.duration_s), b.sample(0.0)
         for va, vb in ((ra.pos, rb.pos), (ra.vel, rb.vel), (ra.acc, rb.acc)):
             if math.dist(va, vb) > 1e-6:

@@ -117,6 +117,27 @@ class Move(Segment):
         )
 
 
+class Step(Segment):
+    """A raw position step: the reference jumps to end_pos at the segment's start and holds it for
+    duration_s (velocity and higher derivatives zero). NOT smooth, on purpose: it tests the controller's
+    response to a step (the vehicle cannot follow a jump; expect overshoot and saturation)."""
+
+    kind = "step"
+
+    def __init__(self, start_pos: Vec3, end_pos: Vec3, duration_s: float, start_yaw: float,
+                 end_yaw: float | None):
+        super().__init__(start_pos, duration_s, start_yaw, end_yaw)
+        self._end = end_pos
+
+    @property
+    def end_pos(self) -> Vec3:
+        return self._end
+
+    def sample(self, tau: float) -> RefSample:
+        yaw, rate = self._yaw(tau)
+        return RefSample(self._end, ZERO, ZERO, ZERO, ZERO, yaw, rate)
+
+
 def move_duration(distance_m: float, peak_speed_m_s: float) -> float:
     """Duration of an S9 rest-to-rest move whose peak speed is peak_speed_m_s."""
     return distance_m * (630.0 / 256.0) / peak_speed_m_s

@@ -3,9 +3,10 @@
 Run i draws each of m, Jx, Jy, Jz, l_rc, k_fm, k_fw (sim.scenario.UNCERTAIN_PARAMS) as nominal times
 U(FACTOR_LO, FACTOR_HI) and a phase U(0, 2 pi) for each of the six sinusoidal disturbance axes (eq 1's
 d_f, d_tau, amplitudes as in the paper), ramped in over RAMP_S so that no disturbance starts as a step
-(NOTES.md). The draw depends only on (seed, i), so results repeat, and every controller flies the same
-plant in run i (a paired comparison). Flights run in a multiprocessing Pool on the in-process closed
-loop; failures (refused, crashed, diverged, error) are counted per controller, never hidden: they
+(NOTES.md; onset="ramp", the default), or switched on at t = 0 as steps (onset="step": a random-phase
+sine then starts at its full value). The draw depends only on (seed, i), so results repeat, and every
+controller flies the same plant in run i (a paired comparison). Flights run in a multiprocessing Pool on
+the in-process closed loop; failures (refused, crashed, diverged, error) are counted per controller, never hidden: they
 count as +inf in the median and the worst.
 
     result = run_monte_carlo(n=50, seed=0)
@@ -42,6 +43,7 @@ from rctfc.study.figures import montecarlo_histogram
 
 FACTOR_LO, FACTOR_HI = 0.6, 1.4
 RAMP_S = 2.0  # disturbance ramp-in (s), septic C3 blend (sim/disturbance.py)
+ONSETS = ("ramp", "step")  # disturbance onset: ramped in over RAMP_S, or a step at t = 0
 DEFAULT_CONTROLLERS = ("rct", "rct_off", "pid", "se3")
 
 
@@ -55,8 +57,10 @@ def draw(run: int, seed: int) -> dict[str, Any]:
     return {"run": run, "factors": factors, "phases_rad": phases, "plant_seed": rng.randrange(2**31)}
 
 
-def perturbed_scenario(base: Any, d: dict[str, Any]) -> Any:
-    """base with the true plant scaled by d's factors and its sine disturbances phase-shifted, ramped in."""
+def perturbed_scenario(base: Any, d: dict[str, Any], onset: str = "ramp") -> Any:
+    """base with the true plant scaled by d's factors and its sine disturbances phase-shifted, ramped in
+    (onset "ramp": over at least RAMP_S) or as the base scenario has them ("step": the base's ramp_s, 0 for
+    the paper scenario, so a phase-shifted sine starts as a step)."""
     dist = base.disturbance
 
     def shift(kind: str, axes: tuple) -> tuple:
@@ -66,7 +70,7 @@ def perturbed_scenario(base: Any, d: dict[str, Any]) -> Any:
         )
 
     new_dist = replace(dist, force=shift("force", dist.force), torque=shift("torque", dist.torque),
-                       ramp_s=max(dist.ramp_s, RAMP_S))
+                       ramp_s=max(dist.ramp_s, RAMP_S) if onset == "ramp" else dist.ramp_s)
     return replace(base.with_uncertainty(**d["factors"]), disturbance=new_dist)
 
 
@@ -82,11 +86,11 @@ def _trajectory(mission: str) -> Any:
     return load_trajectory(mission)
 
 
-def _job(args: tuple[int, str, int, float, str, str, bool]) -> tuple[int, str, dict[str, Any]]:
-    run, key, seed, duration_s, scenario, mission, float32_state = args
+def _job(args: tuple[int, str, int, float, str, str, bool, str]) -> tuple[int, str, dict[str, Any]]:
+    run, key, seed, duration_s, scenario, mission, float32_state, onset = args
     d = draw(run, seed)
     spec = controller_spec(key)
-    sc = perturbed_scenario(_base(scenario), d)
+    sc = perturbed_scenario(_base(scenario), d, onset)
     res = fly(sc, spec.name, spec.options, _trajectory(mission), duration_s, seed=d["plant_seed"],
               float32_state=float32_state)
     return run, key, res
@@ -127,7 +131,7 @@ def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
 def run_monte_carlo(
     n: int = 50, seed: int = 0, controllers: tuple[str, ...] = DEFAULT_CONTROLLERS,
     duration_s: float | None = None, processes: int | None = None, scenario: str = "paper",
-    mission: str | Path = PAPER_MISSION, float32_state: bool = True,
+    mission: str | Path = PAPER_MISSION, float32_state: bool = True, onset: str = "ramp",
 ) -> dict[str, Any]:
     """n random plants x controllers, in a Pool of `processes` (default: all cores; 1 = in this process).
 
@@ -135,6 +139,8 @@ def run_monte_carlo(
     the controller sees the state rounded as over MAVLink (default) or exact doubles."""
     if n < 1:
         raise InputError(f"montecarlo: n = {n} runs (allowed: >= 1)")
+    if onset not in ONSETS:
+        raise InputError(f"montecarlo: onset {onset!r} unknown (allowed: {', '.join(ONSETS)})")
     for key in controllers:
         controller_spec(key)
     base = _base(scenario)
@@ -144,7 +150,8 @@ def run_monte_carlo(
         raise InputError(f"montecarlo: duration {dur:g} s (allowed: > {METRICS_FROM_S:g} s, the metrics start)")
     check_available(tuple(controllers), base.nominal, base.control_rate_hz)
     procs = max(1, int(processes or os.cpu_count() or 1))
-    jobs = [(i, key, seed, dur, scenario, str(mission), float32_state) for i in range(n) for key in controllers]
+    jobs = [(i, key, seed, dur, scenario, str(mission), float32_state, onset)
+            for i in range(n) for key in controllers]
     done, wall = run_jobs(_job, jobs, procs)
     by_key: dict[str, list[dict[str, Any]]] = {k: [{}] * n for k in controllers}
     for run, key, res in done:
@@ -154,7 +161,9 @@ def run_monte_carlo(
         "config": {
             "n": n, "seed": seed, "controllers": list(controllers), "scenario": scenario,
             "mission": _rel(mission), "duration_s": dur, "metrics_from_s": METRICS_FROM_S,
-            "factor_range": [FACTOR_LO, FACTOR_HI], "disturbance_ramp_s": RAMP_S, "diverged_m": DIVERGED_M,
+            "factor_range": [FACTOR_LO, FACTOR_HI], "disturbance_onset": onset,
+            "disturbance_ramp_s": max(base.disturbance.ramp_s, RAMP_S) if onset == "ramp" else base.disturbance.ramp_s,
+            "diverged_m": DIVERGED_M,
             "control_rate_hz": base.control_rate_hz, "physics_rate_hz": base.physics_rate_hz,
             "processes": procs, "cpu_count": os.cpu_count(), "float32_state": float32_state,
         },
@@ -184,7 +193,10 @@ def markdown(result: dict[str, Any]) -> str:
         f"Scenario `{c['scenario']}`, mission `{c['mission']}`, {c['duration_s']:g} s at {c['control_rate_hz']} Hz, "
         f"metrics over t >= {c['metrics_from_s']:g} s. Each of m, Jx, Jy, Jz, l_rc, k_fm, k_fw drawn "
         f"independently as nominal x U({c['factor_range'][0]:g}, {c['factor_range'][1]:g}); the paper's sine "
-        f"disturbances with random phases, ramped in over {c['disturbance_ramp_s']:g} s. Every controller flies the "
+        f"disturbances with random phases, "
+        + (f"ramped in over {c['disturbance_ramp_s']:g} s" if c.get("disturbance_onset", "ramp") == "ramp"
+           or c['disturbance_ramp_s'] > 0 else "switched on as steps at t = 0")
+        + ". Every controller flies the "
         f"same plants. A run fails if refused, crashed, non-finite or its error norm exceeds {c['diverged_m']:g} m; "
         "failures count as +inf (`fail`) in median and worst. The controller sees the state "
         + ("rounded to float32 as over MAVLink." if c.get("float32_state", True) else "exactly (doubles)."),

@@ -23,8 +23,9 @@ vehicle:
 # jz_kg_m2, arm_length_m, k_fm_m, k_fw_n_s2; factors in (0, 10].
 uncertainty: {}
 
-motor:
+motor:                            # in an air start the rotors spin at the true plant's hover speed at t = 0
   tau_s: 0.0                      # first-order lag of rotor speed (s), 0 = ideal rotors; range [0, 10]
+  slew_rad_s2: 0.0                # rotor acceleration limit |w'| (rad/s^2), 0 = none
 
 # External disturbances of eq (1): force d_f (N, inertial NED) and torque d_tau (N m, body FRD).
 # Each axis x, y, z (missing = none) is one of:
@@ -43,12 +44,22 @@ disturbance:
     y: {type: none}
     z: {type: none}
 
-# Gaussian noise on the state reported to the controller (standard deviations, >= 0; 0 = exact).
+# Sensor/estimator model of the state reported to the controller (sim/sensors.py): white noise (standard
+# deviations, >= 0; 0 = exact), bias, random walk, an optional velocity estimator, latency.
 sensors:
   pos_std_m: 0.0
   vel_std_m_s: 0.0
   att_std_rad: 0.0                # small random rotation about each body axis
   rate_std_rad_s: 0.0
+  pos_bias_m: 0.0                 # std of a per-flight constant bias (per axis), also att_bias_rad,
+  att_bias_rad: 0.0               #   rate_bias_rad_s
+  rate_bias_rad_s: 0.0
+  pos_walk_m_sqrt_s: 0.0          # random walk: the error grows as walk * sqrt(t) (also rate_walk_rad_s_sqrt_s)
+  rate_walk_rad_s_sqrt_s: 0.0
+  vel_source: measured            # measured (true + vel_std_m_s noise) | estimated (complementary filter on
+  estimator_bandwidth_rad_s: 20.0 #   the reported position + accelerometer; < control_rate_hz / 2)
+  acc_std_m_s2: 0.0               # accelerometer noise fed to the estimator
+  latency_s: 0.0                  # age of every measurement (s, whole physics steps), added to the transport delay
 
 ground:
   enabled: true                   # false: free air, no ground plane at all
@@ -71,3 +82,9 @@ initial:
 physics_rate_hz: 1000             # RK4 steps per simulated second, integer in [1, 100000]
 control_rate_hz: 1000             # controller exchanges per second; must divide physics_rate_hz
 failsafe_timeout_s: 0.5           # simulated seconds without a fresh command before the failsafe, > 0
+
+# Transport delays in sim time (sim/rig.py), seconds, whole physics steps, in [0, 1]; exact in lockstep and
+# the same in the in-process loop.
+transport:
+  sensor_delay_s: 0.0             # the state reaches the controller this late
+  actuator_delay_s: 0.0           # a command reaches the rotors this late
