@@ -189,6 +189,9 @@ def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, t
         cmd += ["--rate", str(args.rate)]
     if args.metrics_from is not None:
         cmd += ["--metrics-from", str(args.metrics_from)]
+    cmd += ["--output", args.output]
+    if args.hover_throttle is not None:
+        cmd += ["--hover-throttle", str(args.hover_throttle)]
     if args.duration is not None:
         cmd += ["--duration", str(args.duration)]
     if args.signing_key is not None:

@@ -71,7 +71,8 @@ class RCTController:
         pkp, pkd = cfg.position_gains()
         akp, akd = cfg.attitude_gains()
         chans = [(f"g_p[{a}]", cfg.g_p[i], pkp[i], pkd[i]) for i, a in enumerate("xyz")]
-        chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz")]
+        if cfg.stages == "all":  # with 'position' the autopilot's attitude loop replaces eqs 28-31
+            chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz")]
         model = LoopModel(
             cfg.rct_form, cfg.rct_hold, cfg.stability_rho, cfg.stability_delay_steps, cfg.rct_enabled
         )

@@ -23,6 +23,7 @@ REF_RATE_MODES = ("zero", "filtered", "feedforward")
 XY_MODELS = ("reference", "measured")
 ON_UNSTABLE = ("error", "warn")
 MIXER_MODES = ("clip", "prioritized")
+STAGES = ("all", "position")
 
 
 # The realisation closest to the paper's text: eq (16) from the error alone, q^r in the x/y model,
@@ -106,6 +107,13 @@ class RCTConfig:
         (0.5, 2.0), "range of true/nominal input-gain ratio the discrete stability check must cover"
     )
     stability_delay_steps: int = _f(0, "samples of transport delay assumed by the stability check")
+    stages: str = _f(
+        "all",
+        "stages that run offboard: 'all' (output rotors, px4-actuators) or 'position' (output attitude, "
+        "rates: the autopilot closes the attitude loop, eqs 28-31 stay unused and the stability check "
+        "covers g_p only); set by --output",
+        STAGES,
+    )
 
     # ------------------------------------------------------------------------------------ readings
     def position_gains(self) -> tuple[Vec3, Vec3]:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from rctfc.errors import EXIT_INTERRUPTED, InputError, RctfcError
 from rctfc.link import parse_signing_key
+from rctfc.node.output import PROFILES, rct_stages
 
 CONTROLLERS = ("rct", "pid", "se3")
 
@@ -26,6 +27,14 @@ def add_controller_arguments(p: argparse.ArgumentParser) -> None:
                    help="fly only the first S seconds of the mission (short test variants)")
     p.add_argument("--signing-key", default=None, metavar="KEY",
                    help="MAVLink 2 signing key shared with the vehicle (64 hex digits or a passphrase)")
+    p.add_argument("--output", choices=PROFILES, default="rotors",
+                   help="what is sent to the autopilot (rctfc/node/output.py): rotors (per-rotor commands, the "
+                        "bundled simulator), px4-actuators (group-0 torques + thrust, PX4 <= 1.13), attitude "
+                        "(SET_ATTITUDE_TARGET q + thrust), rates (SET_ATTITUDE_TARGET body rates + thrust); "
+                        "default %(default)s")
+    p.add_argument("--hover-throttle", type=float, default=None, metavar="T",
+                   help="normalized thrust (0 < T < 1) that holds hover, for --output attitude|rates (default: "
+                        "the vehicle's MPC_THR_HOVER or MOT_THST_HOVER)")
     p.add_argument("--metrics-from", type=float, default=None,
                    help="tracking metrics from this mission time on, s (default: the mission's, else 0)")
 
@@ -78,6 +87,10 @@ def build(args: argparse.Namespace):
     options = parse_options(args.set, args.no_rct)
     if args.no_rct and args.controller != "rct":
         raise InputError(f"--no-rct: only applies to --controller rct, not {args.controller}")
+    if args.controller == "rct":
+        options.setdefault("stages", rct_stages(args.output))
+    if args.hover_throttle is not None and not 0.0 < args.hover_throttle < 1.0:
+        raise InputError(f"--hover-throttle: must be in (0, 1), got {args.hover_throttle:g}")
     controller = make_controller(args.controller, scenario.nominal, rate, **options)
     metrics_from = args.metrics_from
     if metrics_from is None:
@@ -85,7 +98,7 @@ def build(args: argparse.Namespace):
     info = {
         "mission": str(mission.source), "mission_name": mission.name, "scenario_nominal": scenario.name,
         "controller": args.controller, "controller_options": {k: str(v) for k, v in options.items()},
-        "rate_hz": rate, "metrics_from_s": metrics_from,
+        "rate_hz": rate, "metrics_from_s": metrics_from, "output": args.output,
     }
     return mission, scenario, controller, metrics_from, info
 
@@ -93,7 +106,7 @@ def build(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     from rctfc.node.offboard import NodeConfig
 
-    mission, _, controller, metrics_from, info = build(args)
+    mission, scenario, controller, metrics_from, info = build(args)
     if not 0 < args.stale_timeout < args.lost_timeout:
         raise InputError("--stale-timeout and --lost-timeout: need 0 < stale < lost, got "
                          f"{args.stale_timeout:g} and {args.lost_timeout:g}")
@@ -102,14 +115,44 @@ def run(args: argparse.Namespace) -> int:
                      signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None,
                      log_dir=Path(args.log) if args.log else None, run_info={**info, "link": args.link},
                      progress=_print_progress if args.progress else None, rate_hz=info["rate_hz"])
-    return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration)
+    setup = OutputSetup(args.output, scenario.nominal, args.hover_throttle)
+    return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration, setup=setup)
 
 
 def _print_progress(t_s: float, duration_s: float, err_m: float) -> None:
     print(f"PROGRESS {t_s:.3f} {duration_s:.3f} {err_m:.5f}", flush=True)
 
 
-def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet: bool = False) -> int:
+class OutputSetup:
+    """The output profile and what it needs, resolved against the vehicle once connected."""
+
+    def __init__(self, profile: str = "rotors", nominal=None, hover_throttle: float | None = None) -> None:
+        self.profile, self.nominal, self.hover_flag = profile, nominal, hover_throttle
+
+    def apply(self, node) -> None:
+        """Check that the vehicle takes the profile, read what it needs, install the output stage."""
+        from rctfc.node.modes import check_profile
+        from rctfc.node.output import make_output
+        from rctfc.node.vehicle_info import HOVER_PARAMS, check_guided_thrust, hover_from_params, read_params
+
+        check_profile(node.modes, self.profile)
+        if self.profile in ("rotors", "px4-actuators"):
+            node.output = make_output(self.profile, node.controller, self.nominal)
+            return
+        info = node.info
+        wanted = [n for n in (HOVER_PARAMS.get(info.autopilot),) if n and self.hover_flag is None]
+        if info.autopilot == 3:
+            wanted.append("GUID_OPTIONS")
+        if wanted:
+            info.params.update(read_params(node, wanted))
+        check_guided_thrust(info, self.profile)
+        hover, source = hover_from_params(info, self.hover_flag)
+        node.events.append(f"output {self.profile}: hover throttle {hover:.4f} from {source}")
+        node.output = make_output(self.profile, node.controller, self.nominal, hover, info.autopilot)
+
+
+def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet: bool = False,
+             setup: OutputSetup | None = None) -> int:
     """Connect, arm, fly, leave safe. Returns the exit code (0 flown, 3 no link, 4 failsafe, 130 interrupted)."""
     from rctfc.node.offboard import OffboardNode
 
@@ -124,6 +167,8 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
     code, outcome = 0, "flown"
     try:
         node.connect()
+        if setup is not None:
+            setup.apply(node)
         node.arm_and_offboard()
         node.run()
     except KeyboardInterrupt:

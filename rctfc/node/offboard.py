@@ -25,6 +25,9 @@ from rctfc import __version__
 from rctfc.errors import FlightError, LinkError
 from rctfc.link import open_link
 from rctfc.node.flightlog import FlightLog, TrackingStats
+from rctfc.node.modes import PX4, decode, modes_for
+from rctfc.node.output import RotorsOutput
+from rctfc.node.vehicle_info import VehicleInfo, observe
 from rctfc.types import VehicleState
 
 COMP_ONBOARD_COMPUTER = 191
@@ -56,10 +59,14 @@ class NodeConfig:
 
 
 class OffboardNode:
-    def __init__(self, cfg: NodeConfig, controller, trajectory, max_time_s: float | None = None) -> None:
+    def __init__(self, cfg: NodeConfig, controller, trajectory, max_time_s: float | None = None,
+                 output=None) -> None:
         self.cfg = cfg
         self.duration_s = trajectory.duration_s if max_time_s is None else min(max_time_s, trajectory.duration_s)
         self.controller = controller
+        self.output = output if output is not None else RotorsOutput(controller)  # node/output.py
+        self.info = VehicleInfo()  # autopilot type, version, parameters, stream rates (node/vehicle_info.py)
+        self.modes = PX4  # the autopilot's mode numbers (node/modes.py), set from its HEARTBEAT
         self.trajectory = trajectory
         self.link = None
         self.target_system = 1
@@ -91,6 +98,8 @@ class OffboardNode:
             for m in self.link.recv(0.1):
                 if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1 and m.autopilot != MAV_AUTOPILOT_INVALID:
                     self.target_system = m.get_srcSystem()
+                    self.info.autopilot = m.autopilot
+                    self.modes = modes_for(m.autopilot)
                     self._on_heartbeat(m)
                     return
         raise LinkError(f"no autopilot HEARTBEAT on {self.cfg.link_url} within {self.cfg.heartbeat_timeout_s:g} s "
@@ -117,10 +126,10 @@ class OffboardNode:
         if result != 0:
             raise FlightError(f"arming refused (MAV_RESULT {result}); see the vehicle's STATUSTEXT: "
                               + "; ".join(self.events[-2:]))
-        result = self.command(176, 1.0, PX4_MAIN_OFFBOARD)
+        result = self.command(176, 1.0, *self.modes.offboard)
         if result != 0:
-            raise FlightError(f"OFFBOARD mode refused (MAV_RESULT {result})")
-        self.armed, self.mode = True, (PX4_MAIN_OFFBOARD, 0)
+            raise FlightError(f"{self.modes.offboard_name} mode refused (MAV_RESULT {result})")
+        self.armed, self.mode = True, self.modes.offboard
 
     # --- the control loop --------------------------------------------------------------------------
     def run(self) -> None:
@@ -186,11 +195,11 @@ class OffboardNode:
         ref = self.trajectory.sample(t_rel)
         state = VehicleState(t_s, (m.x, m.y, m.z), (m.vx, m.vy, m.vz), (att.q1, att.q2, att.q3, att.q4),
                              (att.rollspeed, att.pitchspeed, att.yawspeed))
-        out = self.controller.update(state, ref)
+        output = self.output
+        out = output.update(state, ref)
         c = out.rotor_cmd
         mav = self.link.mav
-        self._cached = mav.set_actuator_control_target_encode(t_ms * 1000, 0, self.target_system, 1,
-                                                              (c[0], c[1], c[2], c[3], 0.0, 0.0, 0.0, 0.0))
+        self._cached = output.encode(mav, self.target_system, t_ms)
         rp = ref.pos
         err = (m.x - rp[0], m.y - rp[1], m.z - rp[2])
         if t_ms >= self._next_sp_ms:  # the reference for ground stations, at setpoint_rate_hz
@@ -221,6 +230,7 @@ class OffboardNode:
 
     def _on_other(self, m) -> None:
         mtype = m.get_type()
+        observe(self.info, m)
         if mtype == "HEARTBEAT":
             if m.get_srcComponent() == 1 and m.get_srcSystem() == self.target_system:
                 self._on_heartbeat(m)
@@ -236,7 +246,7 @@ class OffboardNode:
 
     def _on_heartbeat(self, m) -> None:
         self.armed = bool(m.base_mode & 128)
-        self.mode = ((m.custom_mode >> 16) & 0xFF, (m.custom_mode >> 24) & 0xFF)
+        self.mode = decode(self.modes, m.custom_mode)
 
     # --- ending ------------------------------------------------------------------------------------------
     def finish(self, outcome: str) -> dict:
@@ -247,7 +257,7 @@ class OffboardNode:
                 if self.landed:
                     self.command(400, 0.0)
                 else:
-                    self.command(176, 1.0, *PX4_AUTO_LAND)
+                    self.command(176, 1.0, *self.modes.land)
             except LinkError:
                 self.events.append("could not reach the vehicle while leaving it safe")
         summary = self.summary()
