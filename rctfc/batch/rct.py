@@ -1,0 +1,301 @@
+"""The RCT controller (rctfc.control.rct) for N vehicles: the same stages over (N,) arrays.
+
+Built from a scalar `RCTController`, which validates the options and checks the discretised loop's
+stability once; every coefficient (gains, the RCT filters' exact ZOH/FOH coefficients) is read from
+that scalar twin, so there is one discretisation. The stages mirror the scalar classes expression by
+expression (tests pin each vehicle to its scalar flight). Vehicles share the controller's nominal
+parameters and options; they differ in their states. The reference is shared: the desired body rate
+feed-forward (ref_rate=feedforward, a function of the reference alone) is computed once per cycle by
+the scalar `feedforward_rate`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rctfc.control.desired_attitude import feedforward_rate
+from rctfc.control.rct import RCTController
+from rctfc.control.rct_filter import RCTFilter
+from rctfc.types import RefSample
+
+Arr = np.ndarray
+
+
+class BatchRCTFilter:
+    """rctfc.control.rct_filter.RCTFilter over arrays; coefficients from the scalar filter."""
+
+    def __init__(self, f: RCTFilter, n: int) -> None:
+        self.enabled = f.enabled
+        self.rate_form = f._rate_form
+        self.g = f.g
+        self.a, self.b1, self.c21, self.b2 = f._a, f._b1, f._c21, f._b2
+        self.m1, self.m2, self.n1, self.n2 = f._m1, f._m2, f._n1, f._n2
+        self.n = n
+        self.reset()
+
+    def reset(self) -> None:
+        z = np.zeros(self.n)
+        self.w1 = self.w2 = self.r1 = self.r2 = self.x = self.w = z
+        self.primed = False
+
+    def set_applied(self, w: Arr) -> None:
+        self.w = w
+
+    def update(self, e: Arr, e_rate: Arr) -> Arr | float:
+        if not self.enabled:
+            return 0.0
+        x = e_rate if self.rate_form else e
+        a = self.a
+        if self.primed:
+            c21 = self.c21
+            w, xp, w1, r1 = self.w, self.x, self.w1, self.r1
+            self.w1 = a * w1 + self.b1 * w
+            self.w2 = c21 * w1 + a * self.w2 + self.b2 * w
+            self.r1 = a * r1 + self.m1 * xp + self.n1 * x
+            self.r2 = c21 * r1 + a * self.r2 + self.m2 * xp + self.n2 * x
+        else:
+            self.r1 = self.r2 = x
+            self.primed = True
+        self.x = x
+        g = self.g
+        if self.rate_form:
+            return self.w2 - g * (self.r1 - self.r2)
+        return self.w2 - g * g * (x - 2.0 * self.r1 + self.r2)
+
+
+class BatchRCT:
+    """update(pos, vel, quat, omega, ref) -> (rotor commands (4, N), saturated (N,), q^r (4-tuple of (N,)))."""
+
+    name = "rct"
+
+    def __init__(self, scalar: RCTController, n: int) -> None:
+        self.scalar = scalar
+        self.n = n
+        pc, ac, mx, dr = scalar.position, scalar.attitude, scalar.mixer, scalar.desired_rate
+        self.pos_filters = [BatchRCTFilter(f, n) for f in pc.filters]
+        self.att_filters = [BatchRCTFilter(f, n) for f in ac.filters]
+        self.p_kp, self.p_kd = pc.k_p, pc.k_d
+        self.a_xy, self.a_z, self.k_fw, self.g = pc._a_xy, pc._a_z, pc._k_fw, pc._g
+        self.f_t_min, self.r33_floor = pc._f_t_min, pc._r33_floor
+        self.gravity_ff, self.acc_ff, self.xy_measured = pc._gravity_ff, pc._acc_ff, pc._xy_measured
+        self.h_max = scalar.desired._h_max
+        self.rate_mode, self.rate_dt, self.rate_alpha, self.rate_g = dr.mode, dr._dt, dr._alpha, dr._g
+        self.a_kp, self.a_kd, self.a_a, self.a_ia, self.a_c = ac.k_p, ac.k_d, ac._a, ac._inv_a, ac._c
+        self.gyro_ff = ac._gyro_ff
+        self.prioritized, self.w2_min, self.w2_max, self.inv_w2_max = (
+            mx._prioritized, mx._w2_min, mx._w2_max, mx._inv_w2_max)
+        self.reset()
+
+    def reset(self) -> None:
+        for f in (*self.pos_filters, *self.att_filters):
+            f.reset()
+        z = np.zeros(self.n)
+        self._q_prev: tuple | None = None
+        self._w_r = (z, z, z)
+        self._w_r_dot = (z, z, z)
+
+    # ------------------------------------------------------------------------------ eqs 12-16, 25-27
+    def _position(self, pos: tuple, vel: tuple, q: tuple, ref: RefSample) -> tuple:
+        rp, rv = ref.pos, ref.vel
+        ex, ey, ez = pos[0] - rp[0], pos[1] - rp[1], pos[2] - rp[2]
+        edx, edy, edz = vel[0] - rv[0], vel[1] - rv[1], vel[2] - rv[2]
+        fx, fy, fz = self.pos_filters
+        vx = fx.update(ex, edx)  # eq (27)
+        vy = fy.update(ey, edy)
+        vz = fz.update(ez, edz)  # eqs (15)-(16)
+        kp, kd = self.p_kp, self.p_kd
+        wx = -kp[0] * ex - kd[0] * edx + vx
+        wy = -kp[1] * ey - kd[1] * edy + vy
+        wz = -kp[2] * ez - kd[2] * edz + vz
+        f0x = f0y = 0.0
+        f0z = self.g if self.gravity_ff else 0.0
+        if self.acc_ff:
+            ra = ref.acc
+            f0x, f0y, f0z = -ra[0], -ra[1], f0z - ra[2]
+        _, q1, q2, _ = q
+        r33 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
+        u1 = (f0z - wz) / (self.a_z * np.maximum(r33, self.r33_floor))  # eq (13)
+        u1 = np.maximum(u1, 0.0)
+        f_t = self.k_fw * u1
+        k = 1.0 / (self.a_xy * np.maximum(f_t, self.f_t_min))  # eq (26)
+        self._f0 = (f0x, f0y, f0z)
+        return u1, f_t, (f0x - wx) * k, (f0y - wy) * k
+
+    def _position_applied(self, q: tuple, u1: Arr, up1: Arr, up2: Arr) -> None:
+        qw, qx, qy, qz = q
+        if self.xy_measured:
+            up1 = qx * qz + qw * qy
+            up2 = qy * qz - qw * qx
+        f0x, f0y, f0z = self._f0
+        a_f_t = self.a_xy * self.k_fw * u1
+        fx, fy, fz = self.pos_filters
+        fx.set_applied(f0x - a_f_t * up1)  # eq (25)
+        fy.set_applied(f0y - a_f_t * up2)
+        fz.set_applied(f0z - self.a_z * (1.0 - 2.0 * (qx * qx + qy * qy)) * u1)  # eq (12)
+
+    # ------------------------------------------------------------------------ desired attitude, rate
+    def _desired(self, up1: Arr, up2: Arr) -> tuple:
+        bx, by = 2.0 * up1, 2.0 * up2
+        h2 = bx * bx + by * by
+        hm = self.h_max
+        limited = h2 > hm * hm
+        if np.any(limited):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                k = hm / np.sqrt(h2)
+            bx = np.where(limited, bx * k, bx)
+            by = np.where(limited, by * k, by)
+        self.up1, self.up2 = 0.5 * bx, 0.5 * by
+        # zero_yaw_quat
+        bz = np.sqrt(np.maximum(0.0, 1.0 - bx * bx - by * by))
+        c_ph = np.sqrt(bx * bx + bz * bz)
+        s_ph = -by
+        c_th, s_th = bz / c_ph, bx / c_ph
+        ch_ph = np.sqrt(0.5 * (1.0 + c_ph))
+        sh_ph = s_ph / (2.0 * ch_ph)
+        ch_th = np.sqrt(0.5 * (1.0 + c_th))
+        sh_th = s_th / (2.0 * ch_th)
+        return (ch_th * ch_ph, ch_th * sh_ph, sh_th * ch_ph, -sh_th * sh_ph)
+
+    def _desired_rate(self, q_r: tuple, ref: RefSample) -> tuple:
+        mode = self.rate_mode
+        if mode == "zero":
+            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        if mode == "feedforward":
+            return feedforward_rate(ref.acc, ref.jerk, ref.snap, self.rate_g)
+        qp = self._q_prev
+        self._q_prev = q_r
+        if qp is None:
+            return self._w_r, self._w_r_dot
+        aw, ax, ay, az = qp
+        bw, bx, by, bz = q_r
+        dw = aw * bw + ax * bx + ay * by + az * bz  # qconj_mul(qp, q_r)
+        dx = aw * bx - ax * bw - ay * bz + az * by
+        dy = aw * by + ax * bz - ay * bw - az * bx
+        dz = aw * bz - ax * by + ay * bx - az * bw
+        k = np.where(dw >= 0.0, 2.0, -2.0) / self.rate_dt
+        a = self.rate_alpha
+        b = 1.0 - a
+        w0 = self._w_r
+        w = (a * w0[0] + b * k * dx, a * w0[1] + b * k * dy, a * w0[2] + b * k * dz)
+        kd = b / self.rate_dt
+        wd0 = self._w_r_dot
+        self._w_r_dot = (a * wd0[0] + kd * (w[0] - w0[0]), a * wd0[1] + kd * (w[1] - w0[1]),
+                         a * wd0[2] + kd * (w[2] - w0[2]))
+        self._w_r = w
+        return self._w_r, self._w_r_dot
+
+    # ---------------------------------------------------------------------------------- eqs 28-31
+    def _attitude(self, q: tuple, w: tuple, q_r: tuple, w_r: tuple, w_r_dot: tuple) -> tuple:
+        aw, ax, ay, az = q_r
+        bw, bx, by, bz = q
+        ew = aw * bw + ax * bx + ay * by + az * bz  # q_e = (q^r)^-1 (x) q
+        ex = aw * bx - ax * bw - ay * bz + az * by
+        ey = aw * by + ax * bz - ay * bw - az * bx
+        ez = aw * bz - ax * by + ay * bx - az * bw
+        s = np.where(ew >= 0.0, 2.0, -2.0)
+        eqx, eqy, eqz = s * ex, s * ey, s * ez
+        wx, wy, wz = w
+        f0x = f0y = f0z = 0.0
+        moving = self.rate_mode == "filtered" or any(x != 0.0 for x in (*w_r, *w_r_dot))
+        if moving:
+            m = _rot_t(ew, ex, ey, ez)
+            brx, bry, brz = _mul(m, w_r)
+            bdx, bdy, bdz = _mul(m, w_r_dot)
+            wx_e, wy_e, wz_e = wx - brx, wy - bry, wz - brz
+            f0x = -bdx + (wy * brz - wz * bry)
+            f0y = -bdy + (wz * brx - wx * brz)
+            f0z = -bdz + (wx * bry - wy * brx)
+        else:
+            wx_e, wy_e, wz_e = wx, wy, wz
+        if self.gyro_ff:
+            c = self.a_c
+            f0x = f0x + c[0] * wy * wz
+            f0y = f0y + c[1] * wz * wx
+            f0z = f0z + c[2] * wx * wy
+        fx, fy, fz = self.att_filters
+        vx = fx.update(eqx, wx_e)  # eq (31)
+        vy = fy.update(eqy, wy_e)
+        vz = fz.update(eqz, wz_e)
+        kp, kd, ia = self.a_kp, self.a_kd, self.a_ia
+        u2 = (-kp[0] * eqx - kd[0] * wx_e + vx - f0x) * ia[0]  # eq (29)
+        u3 = (-kp[1] * eqy - kd[1] * wy_e + vy - f0y) * ia[1]
+        u4 = (-kp[2] * eqz - kd[2] * wz_e + vz - f0z) * ia[2]
+        self._af0 = (f0x, f0y, f0z)
+        return u2, u3, u4
+
+    def _attitude_applied(self, u2: Arr, u3: Arr, u4: Arr) -> None:
+        a, f0 = self.a_a, self._af0
+        fx, fy, fz = self.att_filters
+        fx.set_applied(a[0] * u2 + f0[0])
+        fy.set_applied(a[1] * u3 + f0[1])
+        fz.set_applied(a[2] * u4 + f0[2])
+
+    # ------------------------------------------------------------------------------------- update
+    def update(self, pos: tuple, vel: tuple, q: tuple, omega: tuple, ref: RefSample) -> tuple:
+        u1, _f_t, up1, up2 = self._position(pos, vel, q, ref)
+        q_r = self._desired(up1, up2)
+        w_r, w_r_dot = self._desired_rate(q_r, ref)
+        u2, u3, u4 = self._attitude(q, omega, q_r, w_r, w_r_dot)
+        c, sat, applied = mix(u1, u2, u3, u4, self.w2_min, self.w2_max, self.inv_w2_max, self.prioritized)
+        self._position_applied(q, applied[0], self.up1, self.up2)
+        self._attitude_applied(applied[1], applied[2], applied[3])
+        return c, sat, q_r
+
+
+def mix(u1: Arr, u2: Arr, u3: Arr, u4: Arr, lo: float, hi: float, inv_hi: float, prioritized: bool) -> tuple:
+    """rctfc.control.mixer.Mixer.update over arrays: (commands (4, N), saturated (N,), applied u1..u4)."""
+    reduced = None
+    if prioritized:
+        p1, p2, p3, p4 = _prioritize(u1, u2, u3, u4, lo, hi)
+        reduced = (p1 != u1) | (p2 != u2) | (p3 != u3) | (p4 != u4)
+        u1, u2, u3, u4 = p1, p2, p3, p4
+    s13 = 0.25 * (u1 + u4)
+    s24 = 0.25 * (u1 - u4)
+    h2 = 0.5 * u2
+    h3 = 0.5 * u3
+    w2 = np.stack((s13 + h3, s24 + h2, s13 - h3, s24 - h2))
+    out = (w2 < lo) | (w2 > hi)
+    clipped = np.any(out, axis=0)
+    np.clip(w2, lo, hi, out=w2)
+    a, b, c, d = w2
+    sat = clipped | reduced if reduced is not None else clipped
+    if np.any(clipped):
+        applied = tuple(np.where(clipped, f, u) for f, u in zip(
+            (a + b + c + d, b - d, a - c, a - b + c - d), (u1, u2, u3, u4), strict=True))
+    else:
+        applied = (u1, u2, u3, u4)
+    return w2 * inv_hi, sat, applied
+
+
+def _prioritize(u1: Arr, u2: Arr, u3: Arr, u4: Arr, lo: float, hi: float) -> tuple:
+    """rctfc.control.mixer.Mixer._prioritize over arrays."""
+    t4 = np.minimum(np.maximum(0.25 * u1, lo), hi)
+    room = np.minimum(t4 - lo, hi - t4)
+    a2, a3 = np.abs(u2), np.abs(u3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(0.5 * a2 > room, room / (0.5 * a2), 1.0)
+        k = np.where(0.5 * a3 > room, np.minimum(k, room / (0.5 * a3)), k)
+    u2 = u2 * k
+    u3 = u3 * k
+    h2, h3 = 0.5 * np.abs(u2), 0.5 * np.abs(u3)
+    y_hi = 4.0 * np.minimum(hi - t4 - h3, t4 - h2 - lo)
+    y_lo = -4.0 * np.minimum(hi - t4 - h2, t4 - h3 - lo)
+    u4 = np.where(y_hi >= y_lo, np.minimum(np.maximum(u4, y_lo), y_hi), 0.0)
+    return 4.0 * t4, u2, u3, u4
+
+
+def _rot_t(w: Arr, x: Arr, y: Arr, z: Arr) -> tuple:
+    """R(q)^T row-major (as rctfc.control.attitude._rot_t)."""
+    return (
+        1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y),
+        2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x),
+        2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y),
+    )
+
+
+def _mul(m: tuple, v: tuple) -> tuple:
+    return (
+        m[0] * v[0] + m[1] * v[1] + m[2] * v[2],
+        m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
+        m[6] * v[0] + m[7] * v[1] + m[8] * v[2],
+    )

@@ -1,0 +1,87 @@
+"""The batched closed loop against the scalar in-process loop: every vehicle's trajectory within 1e-9 m
+over 10 s, for each controller, with saturation, motor lag, gusts, ground contact and crashes."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from rctfc.batch import CRASH_REASONS, make_batch_controller, plant_from_scenarios, run_batch
+from rctfc.closed_loop import run_closed_loop
+from rctfc.control import make_controller
+from rctfc.study.common import PAPER_MISSION, Float32Link, load_trajectory
+from rctfc.study.montecarlo import draw, perturbed_scenario
+from sim.disturbance import SignalConfig
+from sim.plant import GroundConfig
+from sim.scenario import load_scenario
+from sim.sensors import SensorNoiseConfig
+
+DURATION_S = 10.0
+TOL_M = 1e-9
+
+
+def _paper_draws(n: int) -> tuple[list, list[int]]:
+    base = load_scenario("paper")
+    ds = [draw(i, 7) for i in range(n)]
+    scs = [perturbed_scenario(base, d) for d in ds]
+    # motor lag on one vehicle, none on the others (mixed per-vehicle lag path)
+    scs[1] = replace(scs[1], motor_tau_s=0.015)
+    return scs, [d["plant_seed"] for d in ds]
+
+
+def _fly_both(scs: list, seeds: list[int], name: str, options: dict, traj) -> list[tuple]:
+    nominal = scs[0].nominal
+    plant = plant_from_scenarios(scs, seeds, DURATION_S)
+    batch = run_batch(plant, make_batch_controller(name, nominal, 1000, len(scs), **options), traj, DURATION_S,
+                      control_rate_hz=1000, physics_rate_hz=1000, record=True)
+    out = []
+    for i, (sc, seed) in enumerate(zip(scs, seeds, strict=True)):
+        ref = run_closed_loop(sc, Float32Link(make_controller(name, nominal, 1000, **options)), traj, DURATION_S,
+                              seed=seed)
+        k = len(ref.t)
+        diff = float(np.max(np.abs(batch.record["pos"][:k, :, i] - ref.pos)))
+        out.append((i, ref, batch, diff, k))
+    return out
+
+
+@pytest.mark.parametrize("name, options", [("rct", {}), ("rct", {"rct_enabled": False}), ("pid", {}), ("se3", {})])
+def test_batch_matches_scalar_paper_draws(name: str, options: dict) -> None:
+    traj = load_trajectory(PAPER_MISSION)
+    scs, seeds = _paper_draws(2)
+    saturated = 0
+    for i, ref, batch, diff, k in _fly_both(scs, seeds, name, options, traj):
+        assert diff < TOL_M, f"vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
+        assert k == batch.steps or batch.crash_code[i]
+        np.testing.assert_allclose(batch.rms_m[i], ref.rms_m, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(batch.saturation_s[i], np.count_nonzero(ref.saturated) / 1000, atol=1e-12)
+        saturated += int(np.count_nonzero(ref.saturated))
+    if name in ("pid", "se3"):  # these draws drive the baselines into their rotor limits
+        assert saturated > 0
+
+
+def test_batch_matches_scalar_crashes_ground_gusts() -> None:
+    """Ground at 1 m below the start: a vehicle too weak to hover hits it hard (crash), one is flipped
+    by a torque (tilt crash), the others fly through gusts with motor lag."""
+    traj = load_trajectory(PAPER_MISSION)
+    gusty = load_scenario("gusty")
+    base = replace(gusty, sensors=SensorNoiseConfig(), ground=GroundConfig(enabled=True, z_m=1.5))
+    weak = replace(base, true=base.true.scaled(k_fw_n_s2=0.3))
+    tq = base.disturbance
+    flip = replace(base, disturbance=replace(
+        tq, torque=(SignalConfig(type="gust", mean=40.0, std=0.05, corr_time_s=0.5), *tq.torque[1:])))
+    scs = [base, weak, flip, replace(base, true=base.true.scaled(mass_kg=1.3))]
+    seeds = [11, 12, 13, 14]
+    results = _fly_both(scs, seeds, "rct", {}, traj)
+    for i, ref, batch, diff, _k in results:
+        assert diff < TOL_M, f"vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
+        if ref.crashed:
+            assert batch.crash_code[i] != 0
+            assert batch.crash_t_s[i] == pytest.approx(ref.crash_t_s, abs=1e-9)
+        else:
+            assert batch.crash_code[i] == 0
+    batch = results[0][2]
+    assert CRASH_REASONS[int(batch.crash_code[1])] == "ground impact"
+    assert CRASH_REASONS[int(batch.crash_code[2])] == "tilt"
+    assert results[1][1].crashed and results[2][1].crashed and not results[0][1].crashed
