@@ -1,11 +1,12 @@
 """The autopilot emulation's state machine: arming, modes, command validation, failsafes. No I/O.
 
-Modes use PX4's encoding, `custom_mode = main_mode << 16 | sub_mode << 24`:
-OFFBOARD (main 6): rotors follow SET_ACTUATOR_CONTROL_TARGET; AUTO.LOITER (4, 3): the autopilot's own
-controller holds position (the mode at boot); AUTO.LAND (4, 6): it descends, then disarms.
+Modes come from the personality (sim/personality.py: PX4 or ArduPilot Copter encodings and names); the
+state machine acts on each mode's kind: external (the rotors follow the offboard setpoints: PX4
+OFFBOARD, ArduPilot GUIDED), hold (the autopilot's own controller holds position; the mode at boot),
+land (it descends, then disarms), rtl (home at the current altitude, then land).
 
-Failsafe (documented behaviour): armed in OFFBOARD with no valid actuator command for
-`failsafe_timeout_s` of sim time -> on the ground: disarm; in the air: AUTO.LAND at
+Failsafe (documented behaviour): armed in an external mode with no valid command for
+`failsafe_timeout_s` of sim time -> on the ground: disarm; in the air: the land mode at
 `descent_m_s`, disarm on touchdown (or after `free_air_land_s` when the ground is disabled).
 A crash disarms. Each transition is announced with a STATUSTEXT.
 """
@@ -16,17 +17,10 @@ import math
 from dataclasses import dataclass
 
 from sim.internal_control import HoldLandController
+from sim.params import build_params
+from sim.personality import EXTERNAL, LAND, PX4, RTL, Mode, Personality
 
-PX4_MAIN_AUTO = 4
-PX4_MAIN_OFFBOARD = 6
-PX4_SUB_AUTO_LOITER = 3
-PX4_SUB_AUTO_LAND = 6
-
-MODE_NAMES = {
-    (PX4_MAIN_OFFBOARD, 0): "OFFBOARD",
-    (PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER): "AUTO.LOITER",
-    (PX4_MAIN_AUTO, PX4_SUB_AUTO_LAND): "AUTO.LAND",
-}
+RTL_ARRIVED_M = 0.5  # RTL: horizontal distance to home (m) at which the descent starts
 
 # MAVLink enum values used here (common.xml).
 SEVERITY_CRITICAL = 2
@@ -36,14 +30,6 @@ MAV_RESULT_ACCEPTED = 0
 MAV_RESULT_DENIED = 2
 MAV_RESULT_UNSUPPORTED = 3
 ARM_FORCE_MAGIC = 21196
-
-
-def px4_custom_mode(main_mode: int, sub_mode: int = 0) -> int:
-    return (main_mode << 16) | (sub_mode << 24)
-
-
-def decode_px4_custom_mode(custom_mode: int) -> tuple[int, int]:
-    return (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
 
 
 @dataclass
@@ -75,11 +61,13 @@ def check_actuator_command(msg, system_id: int) -> str | None:
 class Autopilot:
     """Arming, modes and failsafes of the emulated autopilot."""
 
-    def __init__(self, nominal, failsafe: FailsafeConfig, ground_enabled: bool) -> None:
+    def __init__(self, nominal, failsafe: FailsafeConfig, ground_enabled: bool,
+                 personality: Personality = PX4) -> None:
+        self.personality = personality
         self.failsafe = failsafe
         self.ground_enabled = ground_enabled
         self.armed = False
-        self.main_mode, self.sub_mode = PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER
+        self.mode: Mode = personality.mode(personality.boot_mode)
         self.last_valid_cmd_t_s = -math.inf
         self.offboard_cmd: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
         self.internal = HoldLandController(nominal)
@@ -88,14 +76,20 @@ class Autopilot:
         self.failsafe_count = 0
         self._land_start_t_s = 0.0
         self.messages: list[tuple[int, str]] = []  # pending STATUSTEXTs (severity, text)
+        self.params = build_params(personality.name, nominal, self)
 
     @property
     def mode_name(self) -> str:
-        return MODE_NAMES.get((self.main_mode, self.sub_mode), f"{self.main_mode}.{self.sub_mode}")
+        return self.mode.name
 
     @property
     def custom_mode(self) -> int:
-        return px4_custom_mode(self.main_mode, self.sub_mode)
+        return self.mode.custom_mode
+
+    @property
+    def in_external_mode(self) -> bool:
+        """In the mode where the rotors follow offboard setpoints (OFFBOARD, GUIDED)."""
+        return self.mode.kind == EXTERNAL
 
     def say(self, severity: int, text: str) -> None:
         self.messages.append((severity, text))
@@ -108,11 +102,14 @@ class Autopilot:
             if self.crash_reason is not None and not force:
                 self.say(SEVERITY_CRITICAL, f"Arming denied: crashed ({self.crash_reason})")
                 return MAV_RESULT_DENIED
+            if not self.mode.armable and not force:
+                self.say(SEVERITY_CRITICAL, f"Arm: Mode not armable ({self.mode.name})")
+                return MAV_RESULT_DENIED
             self.armed = True
             self.last_valid_cmd_t_s = t_s
             self.internal.set_hold(pos)
-            if (self.main_mode, self.sub_mode) == (PX4_MAIN_AUTO, PX4_SUB_AUTO_LAND):
-                self.sub_mode = PX4_SUB_AUTO_LOITER  # a finished landing must not disarm the new flight
+            if self.mode.kind in (LAND, RTL):  # a finished landing must not disarm the new flight
+                self.mode = self.personality.mode(self.personality.boot_mode)
             self.say(SEVERITY_INFO, "Armed")
             return MAV_RESULT_ACCEPTED
         if not on_ground and not force:
@@ -127,22 +124,34 @@ class Autopilot:
             self.say(SEVERITY_INFO, f"Disarmed ({why})")
         self.failsafe_active = False
 
-    def set_mode(self, main_mode: int, sub_mode: int, t_s: float, pos) -> int:
-        if (main_mode, sub_mode) not in MODE_NAMES:
+    def set_mode(self, custom_mode: int, t_s: float, pos) -> int:
+        """A mode by its HEARTBEAT custom_mode encoding (the personality's)."""
+        mode = self.personality.by_custom_mode(custom_mode)
+        if mode is None:
             return MAV_RESULT_UNSUPPORTED
-        self.main_mode, self.sub_mode = main_mode, sub_mode
-        if main_mode == PX4_MAIN_OFFBOARD:
-            self.last_valid_cmd_t_s = t_s
-            self.failsafe_active = False
-        elif sub_mode == PX4_SUB_AUTO_LAND:
-            self._start_land(t_s, pos)
-        else:
-            self.internal.set_hold(pos)
-        self.say(SEVERITY_INFO, f"Mode {self.mode_name}")
+        self._enter(mode, t_s, pos)
         return MAV_RESULT_ACCEPTED
 
+    def land(self, t_s: float, pos) -> int:
+        """MAV_CMD_NAV_LAND: the personality's land mode."""
+        self._enter(self.personality.mode(self.personality.land_mode), t_s, pos)
+        return MAV_RESULT_ACCEPTED
+
+    def _enter(self, mode: Mode, t_s: float, pos) -> None:
+        self.mode = mode
+        if mode.kind == EXTERNAL:
+            self.last_valid_cmd_t_s = t_s
+            self.failsafe_active = False
+        elif mode.kind == LAND:
+            self._start_land(t_s, pos)
+        elif mode.kind == RTL:
+            self.internal.set_hold((0.0, 0.0, pos[2]))
+        else:
+            self.internal.set_hold(pos)
+        self.say(SEVERITY_INFO, f"Mode {mode.name}")
+
     def _start_land(self, t_s: float, pos) -> None:
-        self.main_mode, self.sub_mode = PX4_MAIN_AUTO, PX4_SUB_AUTO_LAND
+        self.mode = self.personality.mode(self.personality.land_mode)
         self._land_start_t_s = t_s
         self.internal.set_descend(pos, self.failsafe.descent_m_s)
 
@@ -155,7 +164,7 @@ class Autopilot:
         """What the rotors get this step: None when disarmed (stopped)."""
         if not self.armed:
             return None
-        if self.main_mode == PX4_MAIN_OFFBOARD:
+        if self.mode.kind == EXTERNAL:
             return self.offboard_cmd
         return self.internal.update(plant.pos, plant.vel, plant.quat, plant.omega)
 
@@ -167,16 +176,19 @@ class Autopilot:
             self.disarm("crash")
         if not self.armed:
             return
-        if self.main_mode == PX4_MAIN_OFFBOARD and t_s - self.last_valid_cmd_t_s > self.failsafe.failsafe_timeout_s:
+        kind = self.mode.kind
+        if kind == EXTERNAL and t_s - self.last_valid_cmd_t_s > self.failsafe.failsafe_timeout_s:
             self.failsafe_active = True
             self.failsafe_count += 1
             if plant.on_ground:
                 self.say(SEVERITY_CRITICAL, "Failsafe: offboard lost on ground, disarming")
                 self.disarm("failsafe")
             else:
-                self.say(SEVERITY_CRITICAL, "Failsafe: offboard lost, landing (AUTO.LAND)")
+                self.say(SEVERITY_CRITICAL, f"Failsafe: offboard lost, landing ({self.personality.land_mode})")
                 self._start_land(t_s, plant.pos)
-        elif self.sub_mode == PX4_SUB_AUTO_LAND and self.main_mode == PX4_MAIN_AUTO:
+        elif kind == RTL and math.hypot(plant.pos[0], plant.pos[1]) < RTL_ARRIVED_M:
+            self._start_land(t_s, plant.pos)
+        elif kind == LAND:
             landed = plant.on_ground and t_s - self._land_start_t_s > 0.5
             expired = not self.ground_enabled and t_s - self._land_start_t_s > self.failsafe.free_air_land_s
             if landed or expired:

@@ -24,6 +24,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     clock.add_argument("--realtime", dest="lockstep", action="store_false", help="pace steps by the wall clock")
     p.add_argument("--speed", type=float, default=1.0, help="real-time mode: sim seconds per wall second")
     p.add_argument("--duration", type=float, default=None, help="stop after this much sim time (s)")
+    p.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4",
+                   help="autopilot personality: heartbeat, modes, parameters, setpoint rules (default %(default)s)")
     p.add_argument("--system-id", type=int, default=1, help="MAVLink system id (default %(default)s)")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's random seed")
     p.add_argument("--control-rate", type=int, default=None, metavar="HZ",
@@ -106,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed,
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
-                         stream_rates_hz=_parse_rates(args.rate), drop_p=args.drop,
+                         stream_rates_hz=_parse_rates(args.rate), drop_p=args.drop, autopilot=args.autopilot,
                          signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None)
     server = SimServer(scenario, options)
 
@@ -115,7 +117,8 @@ def run(args: argparse.Namespace) -> int:
 
     old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     ctrl = server.controller.link
-    print(f"rctfc sim: scenario={scenario.name} clock={'lockstep' if args.lockstep else 'realtime'} "
+    clock = "lockstep" if args.lockstep else "realtime"
+    print(f"rctfc sim: scenario={scenario.name} autopilot={args.autopilot} clock={clock} "
           f"link={ctrl.url} controller-connect={ctrl.local_url} "
           f"gcs={','.join(o.link.url for o in server.outputs[1:]) or '-'}", flush=True)
     try:

@@ -30,19 +30,18 @@ from sim.autopilot import (
     MAV_RESULT_ACCEPTED,
     MAV_RESULT_DENIED,
     MAV_RESULT_UNSUPPORTED,
-    PX4_MAIN_AUTO,
-    PX4_MAIN_OFFBOARD,
-    PX4_SUB_AUTO_LAND,
     Autopilot,
     FailsafeConfig,
     check_actuator_command,
 )
+from sim.personality import PERSONALITIES
 from sim.services import as_int
 from sim.streams import DEFAULT_RATES_HZ, StreamSchedule
 
 GCS_DRAIN_POLLS = 50
-LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC", "PING",
+LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC", "PING", "SET_MODE",
               "REQUEST_DATA_STREAM", "SET_MESSAGE_INTERVAL", *services.HANDLED}
+MSG_SET_MODE = 11
 MSG_AUTOPILOT_VERSION = 148
 MSG_HOME_POSITION = 242
 
@@ -62,6 +61,7 @@ class SimOptions:
     stream_rates_hz: dict[str, float] = field(default_factory=dict)  # overrides of streams.DEFAULT_RATES_HZ
     signing_key: bytes | None = None  # MAVLink 2 signing on every output: unsigned input is dropped
     drop_p: float = 0.0  # fault injection on the controller link: datagram loss probability, each way
+    autopilot: str = "px4"  # personality (sim/personality.py): px4 | ardupilot
 
 
 class Output:
@@ -84,6 +84,7 @@ class SimServer:
             scenario.nominal,
             FailsafeConfig(failsafe_timeout_s=scenario.failsafe_timeout_s),
             scenario.ground.enabled,
+            PERSONALITIES[options.autopilot],
         )
         self.period_us = round(1e6 / scenario.control_rate_hz)
         self.substeps = max(1, round(scenario.physics_rate_hz / scenario.control_rate_hz))
@@ -246,6 +247,8 @@ class SimServer:
             out.link.send(telemetry.heartbeat(out.link.mav, self.autopilot))
         if mtype in ("COMMAND_LONG", "COMMAND_INT"):
             self._on_command(out, m)
+        elif mtype == "SET_MODE":
+            self._on_set_mode(out, m)
         elif mtype in services.HANDLED:
             if self._for_us(m) and (replies := services.answer(m, out.link.mav, self.autopilot)):
                 out.link.send(*replies)
@@ -283,7 +286,7 @@ class SimServer:
 
     def _expects_commands(self) -> bool:
         """Armed in OFFBOARD: every step should have a fresh command."""
-        return self.autopilot.armed and self.autopilot.main_mode == PX4_MAIN_OFFBOARD
+        return self.autopilot.armed and self.autopilot.in_external_mode
 
     def _free_running_now(self) -> bool:
         return self.autopilot.armed and time.monotonic() - self._last_valid_wall > self.options.link_timeout_s
@@ -306,15 +309,16 @@ class SimServer:
                 else MAV_RESULT_DENIED
             if result == MAV_RESULT_ACCEPTED and ap.armed:
                 self._last_valid_wall = time.monotonic()
-        elif cmd == 176:  # MAV_CMD_DO_SET_MODE: base mode (custom flag), PX4 main mode, sub mode
+        elif cmd == 176:  # MAV_CMD_DO_SET_MODE: base mode (custom flag), PX4 main + sub mode or ArduPilot number
             base, main = as_int(p1, 0, 255), as_int(p2, 0, 255)
             if base is not None and base & 1 and main is not None:
-                result = ap.set_mode(main, as_int(p3, 0, 255) or 0, self.t_s, p.pos)
+                custom = ap.personality.custom_mode_from_command(main, as_int(p3, 0, 255) or 0)
+                result = ap.set_mode(custom, self.t_s, p.pos)
                 self._last_valid_wall = time.monotonic()
             else:
                 result = MAV_RESULT_DENIED
         elif cmd == 21:  # MAV_CMD_NAV_LAND
-            result = ap.set_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LAND, self.t_s, p.pos)
+            result = ap.land(self.t_s, p.pos)
         elif cmd in (510, 511, 512, 520):
             msg_id = MSG_AUTOPILOT_VERSION if cmd == 520 else as_int(p1, 0, 0xFFFF)
             if msg_id is None:
@@ -335,7 +339,28 @@ class SimServer:
         out.link.send(out.link.mav.command_ack_encode(cmd, result, 0, 0, m.get_srcSystem(), m.get_srcComponent()))
         if extra is not None:
             out.link.send(extra)
-        if (ap.armed, ap.custom_mode) != before:  # clients show arming and modes from HEARTBEAT: tell them now
+        self._announce(before)
+
+    def _on_set_mode(self, out: Output, m) -> None:
+        """SET_MODE (#11, what MAVProxy and older clients send): custom_mode in the personality's encoding.
+        Acknowledged as ArduPilot does, with COMMAND_ACK for command id 11 (PX4: MAV_CMD_DO_SET_MODE)."""
+        if m.target_system != self.options.system_id:
+            return
+        ap = self.autopilot
+        before = (ap.armed, ap.custom_mode)
+        if m.base_mode & 1:
+            result = ap.set_mode(m.custom_mode, self.t_s, self.plant.pos)
+            self._last_valid_wall = time.monotonic()
+        else:
+            result = MAV_RESULT_DENIED
+        cmd = 176 if ap.personality.px4_encoding else MSG_SET_MODE
+        out.link.send(out.link.mav.command_ack_encode(cmd, result, 0, 0, m.get_srcSystem(), m.get_srcComponent()))
+        self._announce(before)
+
+    def _announce(self, before: tuple[bool, int]) -> None:
+        """Clients show arming and modes from HEARTBEAT: after a change, tell them at once."""
+        ap = self.autopilot
+        if (ap.armed, ap.custom_mode) != before:
             for o in self.outputs:
                 o.link.send(telemetry.heartbeat(o.link.mav, ap))
         if ap.messages:
@@ -346,7 +371,7 @@ class SimServer:
 
         mav = out.link.mav
         if msg_id == MSG_AUTOPILOT_VERSION:
-            return telemetry.autopilot_version(mav), MAV_RESULT_ACCEPTED
+            return telemetry.autopilot_version(mav, self.autopilot.personality), MAV_RESULT_ACCEPTED
         name = NAMES_BY_ID.get(msg_id)
         if name is None:
             return None, MAV_RESULT_UNSUPPORTED
@@ -364,6 +389,7 @@ class SimServer:
             "cpu_sys_s": os.times().system,
             "armed": self.autopilot.armed,
             "mode": self.autopilot.mode_name,
+            "autopilot": self.options.autopilot,
             "crash": self.autopilot.crash_reason,
             "failsafes": self.autopilot.failsafe_count,
             "counters": {**self.counters, "bad_data": sum(o.link.bad_data for o in self.outputs),

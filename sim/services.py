@@ -2,8 +2,10 @@
 
 Real clients (MAVProxy, MAVSDK, QGC) fetch parameters and missions on connect and retry or complain
 when nothing answers. The emulated autopilot therefore:
-- parameter protocol: publishes a small read-only set under PX4's names (`PARAMS`); PARAM_SET is
-  answered with the unchanged value (the protocol's way to refuse) plus a STATUSTEXT;
+- parameter protocol: serves the personality's set (sim/params.py, `autopilot.params`); PARAM_SET is
+  answered with the new value, or with the unchanged value (the protocol's way to refuse) plus a
+  STATUSTEXT saying why; integer parameters travel as their value cast to float (ArduPilot's
+  encoding; the PX4 set has only REAL32 parameters);
 - mission protocol: holds no mission (MISSION_COUNT 0 for every mission type), refuses uploads
   (MISSION_ACK UNSUPPORTED) and acknowledges clearing;
 - file transfer (MAVFTP): not implemented; every request gets a NAK "unknown command" at once, so that
@@ -15,7 +17,6 @@ from __future__ import annotations
 
 import math
 
-MAV_PARAM_TYPE_REAL32 = 9
 MAV_MISSION_ACCEPTED = 0
 MAV_MISSION_UNSUPPORTED = 3
 SEVERITY_WARNING = 4
@@ -25,15 +26,6 @@ FTP_PAYLOAD_LEN = 251
 
 HANDLED = frozenset({"PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET", "MISSION_REQUEST_LIST",
                      "MISSION_COUNT", "MISSION_CLEAR_ALL", "FILE_TRANSFER_PROTOCOL"})
-
-# name -> (description, getter of the current value from the autopilot); all REAL32, read-only.
-PARAMS = {
-    "COM_OF_LOSS_T": ("offboard loss timeout before the failsafe acts (s, sim time)",
-                      lambda ap: ap.failsafe.failsafe_timeout_s),
-    "MPC_LAND_SPEED": ("AUTO.LAND descent speed (m/s)", lambda ap: ap.failsafe.descent_m_s),
-}
-PARAM_NAMES = tuple(PARAMS)
-
 
 def command_params(m) -> tuple[float, float, float, float, float, float, float]:
     """The seven parameters of a COMMAND_LONG or COMMAND_INT (COMMAND_INT carries 5/6 as int32 x/y).
@@ -50,31 +42,28 @@ def as_int(v: float, lo: int, hi: int) -> int | None:
     return int(v) if math.isfinite(v) and lo <= v <= hi else None
 
 
-def _param_value(mav, autopilot, index: int):
-    name = PARAM_NAMES[index]
-    value = float(PARAMS[name][1](autopilot))
-    return mav.param_value_encode(name.encode(), value, MAV_PARAM_TYPE_REAL32, len(PARAM_NAMES), index)
-
-
-def _index_of(param_id: str) -> int | None:
-    name = param_id.rstrip("\x00")
-    return PARAM_NAMES.index(name) if name in PARAMS else None
+def _param_value(mav, params, index: int):
+    p = params.params[index]
+    return mav.param_value_encode(p.name.encode(), p.value, p.mav_type, len(params), index)
 
 
 def answer(m, mav, autopilot) -> list:
     """Replies to one parameter or mission request (already checked to be addressed to us)."""
     mtype = m.get_type()
+    params = autopilot.params
     if mtype == "PARAM_REQUEST_LIST":
-        return [_param_value(mav, autopilot, i) for i in range(len(PARAM_NAMES))]
+        return [_param_value(mav, params, i) for i in range(len(params))]
     if mtype == "PARAM_REQUEST_READ":
-        i = m.param_index if 0 <= m.param_index < len(PARAM_NAMES) else _index_of(m.param_id)
-        return [] if i is None else [_param_value(mav, autopilot, i)]  # unknown: no reply (the protocol's rule)
+        i = m.param_index if 0 <= m.param_index < len(params) else params.index_of(m.param_id.rstrip("\x00"))
+        return [] if i is None else [_param_value(mav, params, i)]  # unknown: no reply (the protocol's rule)
     if mtype == "PARAM_SET":
-        i = _index_of(m.param_id)
+        name = m.param_id.rstrip("\x00")
+        i = params.index_of(name)
         if i is None:
             return []
-        text = f"{PARAM_NAMES[i]} is read-only in the simulator"
-        return [_param_value(mav, autopilot, i), mav.statustext_encode(SEVERITY_WARNING, text.encode())]
+        refused = params.set(name, m.param_value)
+        reply = [_param_value(mav, params, i)]
+        return reply if refused is None else reply + [mav.statustext_encode(SEVERITY_WARNING, refused[:50].encode())]
     src_sys, src_comp = m.get_srcSystem(), m.get_srcComponent()
     if mtype == "FILE_TRANSFER_PROTOCOL":
         request = bytes(m.payload)

@@ -14,12 +14,9 @@ from rctfc.types import VehicleState
 
 EARTH_RADIUS_M = 6_378_137.0
 MAV_TYPE_QUADROTOR = 2
-MAV_AUTOPILOT_PX4 = 12
-MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
 MAV_MODE_FLAG_SAFETY_ARMED = 128
 MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL, MAV_STATE_EMERGENCY = 3, 4, 5, 6
 MAV_LANDED_STATE_ON_GROUND, MAV_LANDED_STATE_IN_AIR = 1, 2
-CAPABILITIES = 8192 | 8 | 4  # MAV_PROTOCOL_CAPABILITY_MAVLINK2 | COMMAND_INT | MISSION_INT
 SENSORS = 0b111 | (1 << 5) | (1 << 15)  # gyro, accel, mag, GPS, motor outputs
 PREARM_CHECK = 1 << 28  # MAV_SYS_STATUS_PREARM_CHECK: healthy = armable (MAVSDK's health.is_armable)
 GEOFENCE = 1 << 20  # no geofence (not present), never breached: healthy (MAVProxy reads 0 as a breach)
@@ -39,14 +36,16 @@ class Home:
 
 
 def heartbeat(mav, autopilot):
-    base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (MAV_MODE_FLAG_SAFETY_ARMED if autopilot.armed else 0)
+    """HEARTBEAT in the autopilot's personality (autopilot type, base mode flags, custom mode)."""
+    personality = autopilot.personality
+    base = personality.base_mode(autopilot.mode) | (MAV_MODE_FLAG_SAFETY_ARMED if autopilot.armed else 0)
     if autopilot.crash_reason:
         status = MAV_STATE_EMERGENCY
     elif autopilot.failsafe_active:
         status = MAV_STATE_CRITICAL
     else:
         status = MAV_STATE_ACTIVE if autopilot.armed else MAV_STATE_STANDBY
-    return mav.heartbeat_encode(MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_PX4, base, autopilot.custom_mode, status)
+    return mav.heartbeat_encode(MAV_TYPE_QUADROTOR, personality.mav_autopilot, base, autopilot.custom_mode, status)
 
 
 def state_pair(mav, s: VehicleState, t_ms: int):
@@ -100,6 +99,7 @@ def build(name: str, mav, s: VehicleState, t_ms: int, t_us: int, autopilot, plan
     raise KeyError(name)
 
 
-def autopilot_version(mav):
-    return mav.autopilot_version_encode(CAPABILITIES, 0x010E0000, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
-                                        0, 0, 0x5243544643)
+def autopilot_version(mav, personality):
+    """AUTOPILOT_VERSION: the personality's capabilities and flight software version."""
+    return mav.autopilot_version_encode(personality.capabilities, personality.flight_sw_version, 0, 0, 0,
+                                        [0] * 8, [0] * 8, [0] * 8, 0, 0, 0x5243544643)

@@ -114,25 +114,32 @@ def _scenario_with_failsafe(tmp_path: Path, timeout_s: float) -> str:
     return str(path)
 
 
-def test_parameters_are_a_read_only_set_reflecting_the_scenario(sim_factory, tmp_path):
+def test_parameters_reflect_the_scenario_and_refuse_bad_writes(sim_factory, tmp_path):
     sim = sim_factory("--scenario", _scenario_with_failsafe(tmp_path, 1.25))
     conn = peer(sim.connect_url)
     conn.mav.param_request_list_send(1, 1)
     values = {}
-    while len(values) < 2:
+    pv = recv_until(conn, lambda m: m.get_type() == "PARAM_VALUE")
+    count = pv.param_count
+    values[pv.param_id] = (pv.param_index, pv.param_value)
+    while len(values) < count:
         pv = recv_until(conn, lambda m: m.get_type() == "PARAM_VALUE")
-        assert pv.param_count == 2 and pv.param_type == ML.MAV_PARAM_TYPE_REAL32
+        assert pv.param_count == count and pv.param_type == ML.MAV_PARAM_TYPE_REAL32
         values[pv.param_id] = (pv.param_index, pv.param_value)
-    assert sorted(i for i, _ in values.values()) == [0, 1]
+    assert sorted(i for i, _ in values.values()) == list(range(count))
     assert values["COM_OF_LOSS_T"][1] == 1.25
     assert math.isclose(values["MPC_LAND_SPEED"][1], 0.7, rel_tol=1e-6)
     conn.mav.param_request_read_send(1, 1, b"MPC_LAND_SPEED", -1)
     assert recv_until(conn, lambda m: m.get_type() == "PARAM_VALUE").param_id == "MPC_LAND_SPEED"
     conn.mav.param_request_read_send(1, 1, b"", values["COM_OF_LOSS_T"][0])
     assert recv_until(conn, lambda m: m.get_type() == "PARAM_VALUE").param_id == "COM_OF_LOSS_T"
-    conn.mav.param_set_send(1, 1, b"COM_OF_LOSS_T", 9.0, ML.MAV_PARAM_TYPE_REAL32)
+    conn.mav.param_set_send(1, 1, b"COM_OF_LOSS_T", 99.0, ML.MAV_PARAM_TYPE_REAL32)  # PX4's range is [0, 60]
     pv = recv_until(conn, lambda m: m.get_type() == "PARAM_VALUE")
     assert (pv.param_id, pv.param_value) == ("COM_OF_LOSS_T", 1.25)  # unchanged = refused
+    assert "allowed" in recv_until(conn, lambda m: m.get_type() == "STATUSTEXT").text
+    conn.mav.param_set_send(1, 1, b"MPC_LAND_SPEED", 3.0, ML.MAV_PARAM_TYPE_REAL32)
+    pv = recv_until(conn, lambda m: m.get_type() == "PARAM_VALUE")
+    assert (pv.param_id, round(pv.param_value, 3)) == ("MPC_LAND_SPEED", 0.7)
     assert "read-only" in recv_until(conn, lambda m: m.get_type() == "STATUSTEXT").text
 
 
@@ -203,7 +210,7 @@ def test_ground_station_link_answers_the_same_requests(sim_factory):
     assert (ack.command, ack.result, ack.target_system, ack.target_component) == (400, 0, 255, 230)
     gsock.sendto(gcs.param_request_list_encode(1, 1).pack(gcs), sim_addr)
     pv, _ = receive_until(lambda m: m.get_type() == "PARAM_VALUE")
-    assert pv.param_count == 2
+    assert pv.param_count >= 3 and pv.param_index == 0
     gsock.sendto(gcs.mission_request_list_encode(1, 1, 0).pack(gcs), sim_addr)
     mc, _ = receive_until(lambda m: m.get_type() == "MISSION_COUNT")
     assert (mc.count, mc.target_system) == (0, 255)
