@@ -1,14 +1,12 @@
 """Each personality's parameter set, as the parameter protocol serves it. No I/O.
 
 Values come from the scenario and the plant's nominal vehicle, under the autopilots' own names:
-- PX4: MPC_THR_HOVER (hover throttle), COM_OF_LOSS_T (offboard loss timeout, s), MPC_LAND_SPEED (m/s)
-  and the inner-loop gains MC_* (sim/inner_loop_gains.py).
+- PX4: MPC_THR_HOVER (hover throttle), COM_OF_LOSS_T (offboard loss timeout, s), MPC_LAND_SPEED (m/s).
 - ArduPilot Copter: MOT_THST_HOVER (hover throttle), GUID_OPTIONS (bitmask; bit 3: SET_ATTITUDE_TARGET
-  thrust is thrust, not a climb rate), GUID_TIMEOUT (s), LAND_SPEED and WPNAV_SPEED_UP / _DN (cm/s) and
-  the inner-loop gains ATC_*.
+  thrust is thrust, not a climb rate), GUID_TIMEOUT (s), LAND_SPEED and WPNAV_SPEED_UP / _DN (cm/s).
 The hover throttle is rctfc.actuation.hover_throttle(nominal) = m g / (4 k_fw w_max^2), the normalized
 collective thrust of SET_ATTITUDE_TARGET (rctfc/actuation.py). It is read-only: it describes the
-airframe. Timeouts, options and gains are writable within the documented ranges (PARAM_SET replies with
+airframe. Timeouts and options are writable within the documented ranges (PARAM_SET replies with
 the new value, or with the unchanged value and a STATUSTEXT when refused, as the protocol asks).
 """
 
