@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from rctfc.batch import CRASH_REASONS, make_batch_controller, plant_from_scenarios, run_batch
+from rctfc.batch import CRASH_REASONS, make_batch_controller, rig_from_scenarios, run_batch
 from rctfc.closed_loop import run_closed_loop
 from rctfc.control import make_controller
 from rctfc.study.common import PAPER_MISSION, Float32Link, load_trajectory
@@ -26,14 +26,15 @@ def _paper_draws(n: int) -> tuple[list, list[int]]:
     base = load_scenario("paper")
     ds = [draw(i, 7) for i in range(n)]
     scs = [perturbed_scenario(base, d) for d in ds]
-    # motor lag on one vehicle, none on the others (mixed per-vehicle lag path)
+    # lag with a slew limit on one vehicle, lag alone on another, ideal rotors on the rest
+    scs[0] = replace(scs[0], motor_tau_s=0.01, motor_slew_rad_s2=20000.0)
     scs[1] = replace(scs[1], motor_tau_s=0.015)
     return scs, [d["plant_seed"] for d in ds]
 
 
 def _fly_both(scs: list, seeds: list[int], name: str, options: dict, traj) -> list[tuple]:
     nominal = scs[0].nominal
-    plant = plant_from_scenarios(scs, seeds, DURATION_S)
+    plant = rig_from_scenarios(scs, seeds, DURATION_S, 1000)
     batch = run_batch(plant, make_batch_controller(name, nominal, 1000, len(scs), **options), traj, DURATION_S,
                       control_rate_hz=1000, physics_rate_hz=1000, record=True)
     out = []
@@ -85,3 +86,16 @@ def test_batch_matches_scalar_crashes_ground_gusts() -> None:
     assert CRASH_REASONS[int(batch.crash_code[1])] == "ground impact"
     assert CRASH_REASONS[int(batch.crash_code[2])] == "tilt"
     assert results[1][1].crashed and results[2][1].crashed and not results[0][1].crashed
+
+
+@pytest.mark.parametrize("scenario", ["paper_delay", "paper_lag", "paper_noisy"])
+def test_batch_matches_scalar_realism(scenario: str) -> None:
+    """Transport delays, motor lag with slew limit, and the scalar sensor model (noise, bias, velocity
+    estimate) per vehicle, as sim.rig.Rig applies them."""
+    traj = load_trajectory(PAPER_MISSION)
+    base = load_scenario(scenario)
+    ds = [draw(i, 3) for i in range(2)]
+    scs = [perturbed_scenario(base, d, "step") for d in ds]
+    for i, ref, _batch, diff, _k in _fly_both(scs, [d["plant_seed"] for d in ds], "rct", {}, traj):
+        assert diff < TOL_M, f"{scenario} vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
+        assert not ref.crashed

@@ -18,10 +18,11 @@ import numpy as np
 from rctfc.batch.disturbance import BatchDisturbance
 from rctfc.batch.loop import BatchResult, run_batch
 from rctfc.batch.plant import CRASH_REASONS, BatchParams, BatchPlant
+from rctfc.batch.rig import BatchRig
 
 __all__ = [
     "CRASH_REASONS", "BatchParams", "BatchPlant", "BatchResult", "make_batch_controller", "plant_from_scenarios",
-    "run_batch",
+    "rig_from_scenarios", "run_batch",
 ]
 
 BATCH_CONTROLLERS = ("rct", "pid", "se3")
@@ -29,7 +30,8 @@ BATCH_CONTROLLERS = ("rct", "pid", "se3")
 
 def plant_from_scenarios(scenarios: list, seeds: list[int], duration_s: float) -> BatchPlant:
     """One batched plant from N scenarios (sim.scenario.Scenario) that share ground, crash tilt and the
-    initial state; each vehicle's true parameters, motor lag and disturbance (seeded) are its own."""
+    initial state; each vehicle's true parameters, motor lag and slew and disturbance (seeded) are its
+    own. Free-air starts have the rotors at hover, as Scenario.make_plant."""
     first = scenarios[0]
     for sc in scenarios[1:]:
         for key in ("ground", "initial", "crash_tilt_deg"):
@@ -41,9 +43,28 @@ def plant_from_scenarios(scenarios: list, seeds: list[int], duration_s: float) -
     return BatchPlant(
         BatchParams.from_vehicles([sc.true for sc in scenarios]),
         motor_tau_s=np.array([sc.motor_tau_s for sc in scenarios]),
+        motor_slew_rad_s2=np.array([getattr(sc, "motor_slew_rad_s2", 0.0) for sc in scenarios]),
         disturbance=dist, ground=first.ground, initial=first.initial,
-        crash_tilt_rad=math.radians(first.crash_tilt_deg),
+        crash_tilt_rad=math.radians(first.crash_tilt_deg), hover_start=True,
     )
+
+
+def rig_from_scenarios(scenarios: list, seeds: list[int], duration_s: float, control_rate_hz: int) -> BatchRig:
+    """plant_from_scenarios behind the scenarios' transport delays (shared by the batch) and sensor models
+    (one scalar sim.sensors.SensorModel per vehicle, seeded as Scenario.make_sensors), as sim.rig.Rig."""
+    from sim.rig import delay_steps
+
+    plant = plant_from_scenarios(scenarios, seeds, duration_s)
+    first = scenarios[0]
+    phys = first.physics_rate_hz
+    act = {delay_steps(sc.actuator_delay_s, phys) for sc in scenarios}
+    sense = {delay_steps(sc.sensor_delay_s + sc.sensors.latency_s, phys) for sc in scenarios}
+    if len(act) > 1 or len(sense) > 1:
+        raise ValueError("batch: scenarios differ in transport delay, which a batch shares")
+    sensors = None
+    if not all(sc.sensors.is_zero for sc in scenarios):
+        sensors = [sc.make_sensors(seed, control_rate_hz) for sc, seed in zip(scenarios, seeds, strict=True)]
+    return BatchRig(plant, actuator_delay_steps=act.pop(), sensor_delay_steps=sense.pop(), sensors=sensors)
 
 
 def make_batch_controller(name: str, nominal: Any, rate_hz: float, n: int, **options: Any) -> Any:

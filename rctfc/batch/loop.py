@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from rctfc.batch.plant import CRASH_NONE, BatchPlant
+from rctfc.batch.rig import BatchRig
 
 
 @dataclass
@@ -52,7 +53,7 @@ def _f32(a: np.ndarray) -> np.ndarray:
 
 
 def run_batch(
-    plant: BatchPlant,
+    vehicles: BatchPlant | BatchRig,
     controller: Any,
     trajectory: Any,
     duration_s: float,
@@ -63,7 +64,10 @@ def run_batch(
     float32_state: bool = True,
     record: bool = False,
 ) -> BatchResult:
-    """Fly `trajectory` (shared reference, .sample(t) -> RefSample) with one controller per plant."""
+    """Fly `trajectory` (shared reference, .sample(t) -> RefSample) with one controller per vehicle;
+    vehicles: a BatchRig (delays, sensor model) or a bare BatchPlant (exact, undelayed sensors)."""
+    rig = vehicles if isinstance(vehicles, BatchRig) else BatchRig(vehicles)
+    plant = rig.plant
     if physics_rate_hz % control_rate_hz:
         raise ValueError("physics_rate_hz must be a multiple of control_rate_hz")
     n = plant.n
@@ -89,17 +93,14 @@ def run_batch(
     for k in range(steps):
         t = k / control_rate_hz
         pos = (plant.px, plant.py, plant.pz)
-        vel = (plant.vx, plant.vy, plant.vz)
         quat = (plant.qw, plant.qx, plant.qy, plant.qz)
-        omega = (plant.wx, plant.wy, plant.wz)
+        m_pos, m_vel, m_q, m_w = rig.measure()
         if float32_state:
-            s = _f32(np.stack((*pos, *vel, *quat, *omega)))
+            s = _f32(np.stack((*m_pos, *m_vel, *m_q, *m_w)))
             m_pos, m_vel, m_q, m_w = tuple(s[0:3]), tuple(s[3:6]), tuple(s[6:10]), tuple(s[10:13])
-        else:
-            m_pos, m_vel, m_q, m_w = pos, vel, quat, omega
         ref = trajectory.sample(t)
         c, sat, q_r = controller.update(m_pos, m_vel, m_q, m_w, ref)
-        plant.command_rotors(c)
+        rig.command(c)
         # metrics of sample k (true state at t_k), for vehicles not crashed before t_k
         flown += alive
         sat_count += sat & alive
@@ -124,8 +125,7 @@ def run_batch(
             rec["pos"].append(np.stack(pos))
             rec["cmd"].append(c)
             rec["alive"].append(alive.copy())
-        for _ in range(sub):
-            plant.step(dt_phys)
+        rig.advance(sub, dt_phys)
         alive = plant.crash_code == CRASH_NONE
         if k % 256 == 255:
             bad = ~(np.isfinite(plant.px) & np.isfinite(plant.py) & np.isfinite(plant.pz))

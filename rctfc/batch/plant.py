@@ -69,6 +69,7 @@ class BatchPlant:
         params: BatchParams,
         *,
         motor_tau_s: np.ndarray | float = 0.0,
+        motor_slew_rad_s2: np.ndarray | float = 0.0,
         disturbance: BatchDisturbance | None = None,
         ground: GroundConfig = DEFAULT_GROUND,
         initial: InitialState = DEFAULT_INITIAL,
@@ -82,10 +83,14 @@ class BatchPlant:
         tau = np.broadcast_to(np.asarray(motor_tau_s, dtype=float), (n,)).copy()
         if not np.all(tau >= 0.0):
             raise ValueError("motor_tau_s must be >= 0")
-        self.motor_tau_s = tau
-        self._lag = tau > 0.0
-        self._any_lag = bool(np.any(self._lag))
-        self._ideal = ~self._lag
+        slew = np.broadcast_to(np.asarray(motor_slew_rad_s2, dtype=float), (n,)).copy()
+        if not np.all(slew >= 0.0):
+            raise ValueError("motor_slew_rad_s2 must be >= 0")
+        self.motor_tau_s, self.motor_slew_rad_s2 = tau, slew
+        self._slew = slew > 0.0
+        self._any_slew = bool(np.any(self._slew))
+        self._ideal = (tau <= 0.0) & ~self._slew
+        self._any_lag = not bool(np.all(self._ideal))
         self.disturbance = disturbance
         self.ground = ground
         self.crash_tilt_rad = crash_tilt_rad
@@ -129,7 +134,7 @@ class BatchPlant:
             if dz > -1e-9:
                 self._settle(np.ones(n, dtype=bool))
         if self.hover_start and not np.any(self.on_ground):
-            # air start (as sim.plant): rotors at the true hover speed until the first command
+            # air start (sim.plant air_start_hover): rotors at the true hover speed until the first command
             p = self.params
             w = np.minimum(np.maximum(np.sqrt(p.mass_kg * p.g_m_s2 / (4.0 * p.k_fw_n_s2)), p.w_min_rad_s),
                            p.w_max_rad_s)
@@ -179,12 +184,32 @@ class BatchPlant:
         w0 = self.rotor_w
         wh = wc + (w0 - wc) * self._eh
         w1 = wc + (w0 - wc) * self._e1
+        if self._any_slew:
+            sl, tau = self._slew, self.motor_tau_s
+            wh = np.where(sl, _lag_slew(w0, wc, 0.5 * dt, tau, self.motor_slew_rad_s2), wh)
+            w1 = np.where(sl, _lag_slew(w0, wc, dt, tau, self.motor_slew_rad_s2), w1)
         ideal = self._ideal
         if np.any(ideal):
             w0 = np.where(ideal, wc, w0)
             wh = np.where(ideal, wc, wh)
             w1 = np.where(ideal, wc, w1)
         return w0, wh, w1
+
+    @property
+    def accel_ned(self) -> tuple[np.ndarray, ...]:
+        """Acceleration of the mass centre now (m/s^2, NED), zero while resting on the ground (sim.plant)."""
+        w = self.rotor_w
+        p = self.params
+        k = p.k_fw_n_s2
+        thrust = k * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3])
+        ex, ey, ez = self._ext(self.t_s)
+        qw, qx, qy, qz = self.qw, self.qx, self.qy, self.qz
+        a = thrust / p.mass_kg
+        acc = (-a * 2.0 * (qx * qz + qw * qy) + ex, -a * 2.0 * (qy * qz - qw * qx) + ey,
+               -a * (1.0 - 2.0 * (qx * qx + qy * qy)) + ez)
+        if np.any(self.on_ground):
+            acc = tuple(np.where(self.on_ground, 0.0, x) for x in acc)
+        return acc
 
     def _inputs(self, w: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
         """(f_T / m, (tau + d_tau) / J) for rotor speeds w (4, N) at time t; tau from eq (3)."""
@@ -320,6 +345,21 @@ class BatchPlant:
                     self.crash_code[hard] = CRASH_GROUND
                     self.crash_t_s[hard] = self.t_s
                 self._settle(touch)
+
+
+def _lag_slew(w0: np.ndarray, wc: np.ndarray, t: float, tau: np.ndarray, slew: np.ndarray) -> np.ndarray:
+    """sim.plant._lag_slew over arrays: w after t s of w' = clip((wc - w) / tau, -slew, slew)."""
+    e0 = wc - w0
+    ae = np.abs(e0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        lin = ae - tau * slew
+        lin_pos = lin > 0.0
+        t1 = lin / slew
+        ramp = lin_pos & (t < t1)
+        t_rest = np.where(lin_pos, t - t1, t)
+        ae = np.where(lin_pos, tau * slew, ae)
+        lag = np.where(tau <= 0.0, wc, wc - np.copysign(ae * np.exp(-t_rest / tau), e0))
+        return np.where(ramp, w0 + np.copysign(slew * t, e0), lag)
 
 
 def _deriv(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, a_t, ex, ey, ez, bx, by, bz, cx, cy, cz):  # noqa: ANN001, ANN202
