@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from rctfc import __version__
+from rctfc.cliargs import HelpFormatter
 from rctfc.errors import EXIT_INTERRUPTED, RctfcError
 
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -20,17 +22,34 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "plot": ("rctfc.plot", "plot one flight log, or overlay several"),
 }
 
+EXAMPLES: dict[str, str] = {
+    "sim": "rctfc sim --scenario paper --gcs udpout:127.0.0.1:14550 --stream-rate ATTITUDE=50",
+    "control": "rctfc control mission/paper_sine.yaml --scenario paper --log-dir runs",
+    "fly": "rctfc fly mission/paper_sine.yaml --scenario paper --log-dir runs --max-rms 0.1",
+    "mission": "rctfc mission check mission/*.yaml\n  rctfc mission import mission/qgc_survey.plan -o survey.yaml",
+    "dash": "rctfc dash udpin:127.0.0.1:14550 --refresh 10",
+    "compare": "rctfc compare mission/paper_sine.yaml --scenario paper --out results/compare",
+    "plot": "rctfc plot runs/FLIGHT_FOLDER --out plots",
+}
+
+
+def example(text: str) -> str:
+    """The epilog of a --help: one or more example command lines."""
+    return "example:\n  " + text
+
 
 def build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, argparse.ArgumentParser | None, str | None]:
     parser = argparse.ArgumentParser(
-        prog="rctfc", description="MAVLink SITL quadrotor flight controller with robust trajectory tracking (RCT)."
+        prog="rctfc", description="MAVLink SITL quadrotor flight controller with robust trajectory tracking (RCT).",
+        formatter_class=HelpFormatter, epilog=example(EXAMPLES["fly"]),
     )
     parser.add_argument("--version", action="version", version=f"rctfc {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     chosen = next((a for a in argv if not a.startswith("-")), None)
     chosen_parser = None
     for name, (module, help_text) in SUBCOMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
+        p = sub.add_parser(name, help=help_text, description=help_text, formatter_class=HelpFormatter,
+                           epilog=example(EXAMPLES[name]))
         if name == chosen:
             importlib.import_module(module).add_arguments(p)
             chosen_parser = p
@@ -52,6 +71,19 @@ def main(argv: list[str] | None = None) -> int:
         return e.exit_code
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+
+
+def _quiet_broken_pipe() -> int:
+    """The reader of our standard output went away (`rctfc mission sample F | head -2`): stop quietly,
+    exit 0, and keep Python from complaining while it flushes stdout at exit."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except OSError:
+        pass
+    return 0
 
 
 if __name__ == "__main__":

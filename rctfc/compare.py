@@ -16,7 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from rctfc.cliargs import add_mission_argument, resolve_mission
 from rctfc.errors import InputError
+
+DEFAULT_MISSION = "mission/paper_sine.yaml"
 
 RUNS: tuple[tuple[str, str, bool], ...] = (
     ("RCT on", "rct", False),
@@ -27,10 +30,10 @@ RUNS: tuple[tuple[str, str, bool], ...] = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--mission", default="mission/paper_sine.yaml", help="mission (default %(default)s)")
-    p.add_argument("--scenario", default="paper", help="scenario (default %(default)s)")
-    p.add_argument("--out", default=None, help="results folder (default results/compare-STAMP)")
-    p.add_argument("--metrics-from", type=float, default=5.0, help="metrics window start, s (default 5)")
+    add_mission_argument(p, f"mission file (default: {DEFAULT_MISSION})")
+    p.add_argument("--scenario", default="paper", help="scenario")
+    p.add_argument("-o", "--out", default=None, metavar="DIR", help="results folder (default: results/compare-STAMP)")
+    p.add_argument("--metrics-from", type=float, default=5.0, metavar="S", help="metrics window start, s")
     p.add_argument("--duration", type=float, default=None, help="fly only the first S seconds")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
 
@@ -87,6 +90,7 @@ def markdown_table(results: list[dict], t_from_s: float) -> str:
 def run(args: argparse.Namespace) -> int:
     from rctfc.fly import flight_args, fly_flight
 
+    resolve_mission(args, DEFAULT_MISSION)
     out = Path(args.out or f"results/compare-{datetime.now().strftime('%Y%m%d-%H%M%S')}")
     out.mkdir(parents=True, exist_ok=True)
     results = []
@@ -94,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     for label, controller, no_rct in RUNS:
         print(f"rctfc compare: flying {label} ...", flush=True)
         fargs = flight_args(args.mission, scenario=args.scenario, controller=controller, no_rct=no_rct,
-                            log=str(out / "runs"), no_color=True, metrics_from=args.metrics_from,
+                            log_dir=str(out / "runs"), no_color=True, metrics_from=args.metrics_from,
                             duration=args.duration)
         code, folder = fly_flight(fargs, show_summary=False)
         info = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}

@@ -2,7 +2,7 @@
 
 With no `--connect`, it starts the bundled simulator (`python -m sim`) and the controller
 (`python -m rctfc control`) as two processes talking MAVLink over UDP loopback, in lockstep unless
-`--realtime`. Each flight gets a fresh folder (under `--log`, default `runs/`): flight.tlog (both
+`--realtime`. Each flight gets a fresh folder (under `--log-dir`, default `runs/`): flight.tlog (both
 directions), flight.csv (control tick), run.json (mission, scenario, controller, versions, summary),
 plus sim.log, control.log and sim.json (the simulator's report).
 
@@ -20,25 +20,34 @@ import signal
 import subprocess
 import sys
 import threading
-from datetime import datetime
 from pathlib import Path
 
 from rctfc import __version__
+from rctfc.cliargs import (
+    add_alias,
+    add_mission_argument,
+    check_link_url,
+    check_positive,
+    flight_folder,
+    resolve_mission,
+)
 from rctfc.errors import EXIT_INTERRUPTED, InputError, LinkError
-from rctfc.node.cli import add_controller_arguments
+from rctfc.node.cli import add_controller_arguments, controller_label
 
 EXIT_VERDICT_FAILED = 1
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("mission", help="mission file (mission/*.yaml)")
+    add_mission_argument(p)
     p.add_argument("--scenario", default=None,
                    help="simulator scenario (default: the mission's suggestion, else nominal)")
     p.add_argument("--connect", default=None, metavar="URL",
                    help="fly against an already running simulator or autopilot (only the controller starts)")
     p.add_argument("--realtime", action="store_true", help="pace the simulator by the wall clock")
-    p.add_argument("--speed", type=float, default=1.0, help="with --realtime: sim seconds per wall second")
-    p.add_argument("--log", default="runs", metavar="DIR", help="parent folder of the flight's log folder")
+    p.add_argument("--speed", type=float, default=None, help="with --realtime: sim seconds per wall second (default 1)")
+    p.add_argument("--log-dir", default="runs", metavar="DIR",
+                   help="parent folder: each flight writes a fresh DIR/STAMP-MISSION-SCENARIO-CONTROLLER/")
+    add_alias(p, "--log", "--log-dir", "log_dir")
     p.add_argument("--seed", type=int, default=None, help="simulator random seed (gusts, sensor noise)")
     p.add_argument("--max-rms", type=float, default=None, metavar="M",
                    help="verdict: fail (exit 1) if the RMS position error norm exceeds M metres")
@@ -47,27 +56,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_controller_arguments(p)
 
 
-def _flight_folder(parent: str, mission_name: str, controller: str) -> Path:
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", mission_name)[:40]
-    base = Path(parent) / f"{stamp}-{safe}-{controller}"
-    folder, n = base, 1
-    while folder.exists():
-        n += 1
-        folder = Path(f"{base}-{n}")
-    folder.mkdir(parents=True)
-    return folder
-
-
 def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[subprocess.Popen, str]:
     cmd = [sys.executable, "-m", "sim", "--scenario", scenario, "--link", "udpin:127.0.0.1:0",
            "--report", str(folder / "sim.json")]
     if args.realtime:
-        cmd += ["--realtime", "--speed", str(args.speed)]
+        cmd += ["--realtime", "--speed", str(args.speed or 1.0)]
     if args.seed is not None:
         cmd += ["--seed", str(args.seed)]
-    if args.rate is not None:  # the simulator steps at the controller's rate
-        cmd += ["--control-rate", str(int(args.rate))]
+    if args.control_rate is not None:  # the simulator steps at the controller's rate
+        cmd += ["--control-rate", str(int(args.control_rate))]
     for u in gcs_urls:
         cmd += ["--gcs", u]
     if args.signing_key is not None:
@@ -142,20 +139,9 @@ def flight_args(mission: str, **overrides) -> argparse.Namespace:
 
 def fly_flight(args: argparse.Namespace, show_summary: bool = True) -> tuple[int, Path]:
     """Fly one mission; returns (exit code, log folder)."""
-    from rctfc.mission import load_mission
-
-    mission = load_mission(args.mission)  # bad input fails here, before anything starts
-    if args.speed <= 0:
-        raise InputError(f"--speed: must be > 0, got {args.speed:g}")
-    from sim.cli import check_seed
-
-    check_seed(args.seed)
-    scenario = args.scenario or mission.scenario or "nominal"
-    if args.connect is None:
-        from sim.scenario import load_scenario
-
-        load_scenario(scenario)  # validate before starting processes
-    folder = _flight_folder(args.log, mission.name, args.controller + ("-norct" if args.no_rct else ""))
+    mission, sc = check_flight(args)  # bad input fails here, before anything is created or started
+    scenario = args.scenario or mission.scenario or "nominal"  # as given: a name or a path
+    folder = flight_folder(args.log_dir, mission.name, sc.name, controller_label(args))
     plain = args.no_color or bool(os.environ.get("NO_COLOR")) or not sys.stdout.isatty() or args.dash
     sim_proc = None
     dash_stop = None
@@ -178,15 +164,41 @@ def fly_flight(args: argparse.Namespace, show_summary: bool = True) -> tuple[int
     return _finish(args, folder, code, scenario, sim_report, show_summary), folder
 
 
+def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
+    """Refuse bad input before anything is created or started: the options of both processes, the
+    mission and scenario, the controller and its options. Returns (mission, scenario)."""
+    from rctfc.link import parse_signing_key
+    from rctfc.node.cli import build
+    from sim.cli import check_seed
+
+    resolve_mission(args)
+    if args.speed is not None and not args.realtime:
+        raise InputError(f"--speed {args.speed:g}: only with --realtime (lockstep runs as fast as the controller "
+                         "answers)")
+    check_positive(args.speed, "--speed", "(sim seconds per wall second)")
+    check_positive(args.max_rms, "--max-rms", "m", allow_zero=True)
+    check_seed(args.seed)
+    if args.connect is not None:
+        check_link_url(args.connect, "--connect")
+    if args.signing_key is not None:
+        parse_signing_key(args.signing_key)
+    mission, scenario, _, _, _ = build(args)  # mission, scenario, --duration, --control-rate, --set, --no-rct
+    if args.connect is None:
+        from sim.cli import apply_control_rate
+
+        apply_control_rate(scenario, args.control_rate, lockstep=not args.realtime)
+    return mission, scenario
+
+
 def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, title: str) -> int:
-    cmd = [sys.executable, "-m", "rctfc", "control", "--link", link, "--mission", args.mission,
-           "--scenario", scenario, "--log", str(folder), "--controller", args.controller, "--progress"]
+    cmd = [sys.executable, "-m", "rctfc", "control", args.mission, "--connect", link,
+           "--scenario", scenario, "--log-folder", str(folder), "--controller", args.controller, "--progress"]
     if args.no_rct:
         cmd.append("--no-rct")
     for s in args.set:
         cmd += ["--set", s]
-    if args.rate is not None:
-        cmd += ["--rate", str(args.rate)]
+    if args.control_rate is not None:
+        cmd += ["--control-rate", str(args.control_rate)]
     if args.metrics_from is not None:
         cmd += ["--metrics-from", str(args.metrics_from)]
     cmd += ["--output", args.output]

@@ -7,6 +7,7 @@ import json
 import signal
 import sys
 
+from rctfc.cliargs import add_alias, check_link_url, check_positive
 from rctfc.errors import InputError
 from rctfc.link import parse_signing_key
 from sim.telemetry import Home
@@ -22,7 +23,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     clock.add_argument("--lockstep", dest="lockstep", action="store_true", default=True,
                        help="advance one control period per controller command (default)")
     clock.add_argument("--realtime", dest="lockstep", action="store_false", help="pace steps by the wall clock")
-    p.add_argument("--speed", type=float, default=1.0, help="real-time mode: sim seconds per wall second")
+    p.add_argument("--speed", type=float, default=None,
+                   help="with --realtime: sim seconds per wall second (default 1)")
     p.add_argument("--duration", type=float, default=None, help="stop after this much sim time (s)")
     p.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4",
                    help="autopilot personality: heartbeat, modes, parameters, setpoint rules (default %(default)s)")
@@ -35,8 +37,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="lockstep: armed with no command this long (wall s) -> free running (default %(default)s)")
     p.add_argument("--spin-us", type=float, default=1000.0,
                    help="lockstep: poll for the command this long before sleeping, us (0: never; default %(default)s)")
-    p.add_argument("--rate", action="append", default=[], metavar="MESSAGE=HZ",
-                   help="telemetry stream rate, e.g. --rate ATTITUDE=50 (0 disables; repeatable; sim time)")
+    p.add_argument("--stream-rate", action="append", default=[], metavar="MESSAGE=HZ",
+                   help="telemetry stream rate, e.g. --stream-rate ATTITUDE=50 (0 disables; repeatable; sim time)")
+    add_alias(p, "--rate", "--stream-rate", "stream_rate", append=True)
     p.add_argument("--signing-key", default=None, metavar="KEY",
                    help="MAVLink 2 signing on every link (64 hex digits or a passphrase): unsigned input is dropped")
     p.add_argument("--drop", type=float, default=0.0, metavar="P",
@@ -70,45 +73,68 @@ def _parse_rates(pairs: list[str]) -> dict[str, float]:
         name, sep, value = pair.partition("=")
         name = name.strip().upper()
         if not sep or name not in DEFAULT_RATES_HZ:
-            raise InputError(f"--rate {pair!r}: expected MESSAGE=HZ with MESSAGE one of {', '.join(DEFAULT_RATES_HZ)}")
+            raise InputError(f"--stream-rate {pair!r}: expected MESSAGE=HZ with MESSAGE one of "
+                             f"{', '.join(DEFAULT_RATES_HZ)}")
         try:
             hz = float(value)
         except ValueError:
             hz = -1.0
         if not 0.0 <= hz <= 1000.0:
-            raise InputError(f"--rate {pair!r}: HZ must be a number in [0, 1000] (0 disables the stream)")
+            raise InputError(f"--stream-rate {pair!r}: HZ must be a number in [0, 1000] (0 disables the stream)")
         rates[name] = hz
     return rates
+
+
+def check_input(args: argparse.Namespace) -> None:
+    """Everything that can be refused before a scenario is loaded or a socket opened."""
+    if args.speed is not None and args.lockstep:
+        raise InputError(f"--speed {args.speed:g}: only with --realtime (lockstep runs as fast as the controller "
+                         "answers)")
+    check_positive(args.speed, "--speed", "(sim seconds per wall second)")
+    check_positive(args.duration, "--duration", "s of sim time")
+    check_seed(args.seed)
+    check_link_url(args.link, "--link")
+    for url in args.gcs:
+        check_link_url(url, "--gcs")
+
+
+def apply_control_rate(scenario, rate_hz: float | None, lockstep: bool):  # noqa: ANN001, ANN201 (sim.scenario)
+    """The scenario with `--control-rate` applied; refuses a rate the simulator cannot step at."""
+    from dataclasses import replace
+
+    if rate_hz is not None:
+        if rate_hz != int(rate_hz) or rate_hz <= 0 or scenario.physics_rate_hz % int(rate_hz):
+            ok = [str(r) for r in (1000, 500, 250, 200, 100) if r <= scenario.physics_rate_hz
+                  and not scenario.physics_rate_hz % r]
+            raise InputError(f"--control-rate {rate_hz:g}: must be a whole number of Hz that divides the scenario's "
+                             f"physics_rate_hz ({scenario.physics_rate_hz} Hz)"
+                             + (f", e.g. {', '.join(ok)}" if ok else ""))
+        scenario = replace(scenario, control_rate_hz=int(rate_hz))
+    if lockstep and scenario.control_rate_hz > 1000:
+        raise InputError(f"{scenario.name}: control_rate_hz: {scenario.control_rate_hz} is too fast for lockstep "
+                         "(allowed: <= 1000 Hz, commands are matched by millisecond time stamps)")
+    return scenario
 
 
 def run(args: argparse.Namespace) -> int:
     from sim.scenario import load_scenario
     from sim.server import SimOptions, SimServer
 
-    if args.speed <= 0:
-        raise InputError(f"--speed: must be > 0, got {args.speed}")
+    check_input(args)
     if not 0.0 <= args.drop < 1.0:
         raise InputError(f"--drop: a probability in [0, 1), got {args.drop:g}")
     if not 1 <= args.system_id <= 255:
         raise InputError(f"--system-id: must be in 1..255, got {args.system_id}")
-    check_seed(args.seed)
     scenario = load_scenario(args.scenario)
     from dataclasses import replace
 
     if args.seed is not None:
         scenario = replace(scenario, seed=args.seed)
-    if args.control_rate is not None:
-        if args.control_rate <= 0 or scenario.physics_rate_hz % args.control_rate:
-            raise InputError(f"--control-rate: {args.control_rate} Hz must divide the scenario's physics_rate_hz "
-                             f"({scenario.physics_rate_hz} Hz)")
-        scenario = replace(scenario, control_rate_hz=args.control_rate)
-    if args.lockstep and scenario.control_rate_hz > 1000:
-        raise InputError(f"{scenario.name}: control_rate_hz: {scenario.control_rate_hz} is too fast for lockstep "
-                         "(allowed: <= 1000 Hz, commands are matched by millisecond time stamps)")
-    options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed,
+    scenario = apply_control_rate(scenario, args.control_rate, args.lockstep)
+    options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed or 1.0,
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
-                         stream_rates_hz=_parse_rates(args.rate), drop_p=args.drop, autopilot=args.autopilot,
+                         stream_rates_hz=_parse_rates(args.stream_rate), drop_p=args.drop, autopilot=args.autopilot,
                          signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None)
     server = SimServer(scenario, options)
 

@@ -65,3 +65,9 @@ def recv_until(conn, predicate, timeout_s: float = 5.0):
         if m is not None and predicate(m):
             return m
     raise AssertionError("timed out waiting for a matching MAVLink message")
+
+
+def only_flight(parent: Path) -> Path:
+    """The one flight folder that `rctfc fly|control --log-dir PARENT` made under PARENT."""
+    (folder,) = [p for p in Path(parent).iterdir() if p.is_dir()]
+    return folder

@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import ROOT
+from conftest import ROOT, only_flight
 
 DURATION_S = "12"
 
@@ -15,13 +15,13 @@ DURATION_S = "12"
 def fly(sim_factory, tmp_path, *control_args: str) -> dict:
     sim = sim_factory("--scenario", "paper")
     log = tmp_path / "log"
-    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--link", sim.connect_url,
-                        "--mission", "mission/paper_sine.yaml", "--scenario", "paper", "--duration", DURATION_S,
-                        "--metrics-from", "5", "--log", str(log), *control_args],
+    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--connect", sim.connect_url,
+                         "mission/paper_sine.yaml", "--scenario", "paper", "--duration", DURATION_S,
+                        "--metrics-from", "5", "--log-dir", str(log), *control_args],
                        cwd=ROOT, capture_output=True, text=True, timeout=180)
     assert r.returncode == 0, r.stdout + r.stderr
     sim.stop()
-    return json.loads((log / "run.json").read_text())["summary"]["tracking"]
+    return json.loads((only_flight(log) / "run.json").read_text())["summary"]["tracking"]
 
 
 def test_rct_tracks_the_paper_sine_within_centimetres_and_beats_rct_off(sim_factory, tmp_path):
@@ -41,8 +41,8 @@ def test_baselines_fly_the_same_mission_in_the_same_harness(sim_factory, tmp_pat
 
 
 def start_control(sim, tmp_path, *args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--link", sim.connect_url, "--mission",
-                             "mission/hover.yaml", "--log", str(tmp_path / "log"), "--progress", *args],
+    return subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--connect", sim.connect_url,
+                             "mission/hover.yaml", "--log-dir", str(tmp_path / "log"), "--progress", *args],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -66,7 +66,7 @@ def test_stale_then_lost_telemetry_is_detected_and_exit_3(sim_factory, tmp_path)
         sim.proc.send_signal(signal.SIGCONT)
     assert proc.returncode == 3, out + err
     assert "telemetry lost" in err
-    summary = json.loads((tmp_path / "log" / "run.json").read_text())["summary"]
+    summary = json.loads((only_flight(tmp_path / "log") / "run.json").read_text())["summary"]
     assert any(e.startswith("stale telemetry") for e in summary["events"])
 
 
@@ -80,7 +80,7 @@ def test_ctrl_c_leaves_the_vehicle_safe_and_exits_130(sim_factory, tmp_path):
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 130, out + err
-    info = json.loads((tmp_path / "log" / "run.json").read_text())
+    info = json.loads((only_flight(tmp_path / "log") / "run.json").read_text())
     assert info["summary"]["outcome"] == "interrupted"
     sim.stop()
     rep = json.loads(report.read_text())
@@ -92,7 +92,7 @@ def test_controller_flies_the_real_time_clock_too(sim_factory, tmp_path):
     proc = start_control(sim, tmp_path, "--duration", "3")
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, out + err
-    summary = json.loads((tmp_path / "log" / "run.json").read_text())["summary"]
+    summary = json.loads((only_flight(tmp_path / "log") / "run.json").read_text())["summary"]
     assert summary["control_cycles"] > 2500  # one cycle per 1 kHz state, paced by the wall clock
     assert summary["tracking"]["rms_norm_m"] < 0.05
 
@@ -105,12 +105,12 @@ def test_lockstep_survives_packet_loss_with_a_bit_identical_flight(sim_factory, 
         report = tmp_path / f"sim-{drop}.json"
         sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report))
         log = tmp_path / f"log-{drop}"
-        r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--link", sim.connect_url, "--mission",
-                            "mission/paper_sine.yaml", "--duration", "3", "--log", str(log)],
+        r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--connect", sim.connect_url,
+                            "mission/paper_sine.yaml", "--duration", "3", "--log-dir", str(log)],
                            cwd=ROOT, capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stdout + r.stderr
         sim.stop()
-        csvs.append((log / "flight.csv").read_text())
+        csvs.append((only_flight(log) / "flight.csv").read_text())
         reports.append(json.loads(report.read_text())["counters"])
     assert reports[1]["dropped"] > 100 and reports[1]["resends"] > 100
     assert reports[0]["dropped"] == 0
@@ -119,9 +119,9 @@ def test_lockstep_survives_packet_loss_with_a_bit_identical_flight(sim_factory, 
 
 def test_a_control_rate_unlike_the_telemetry_period_is_reported(sim_factory, tmp_path):
     sim = sim_factory()  # 1 kHz states
-    proc = start_control(sim, tmp_path, "--duration", "1", "--rate", "500")
+    proc = start_control(sim, tmp_path, "--duration", "1", "--control-rate", "500")
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, out + err
     assert "telemetry period 1 ms differs from the control rate 500 Hz" in err
-    summary = json.loads((tmp_path / "log" / "run.json").read_text())["summary"]
+    summary = json.loads((only_flight(tmp_path / "log") / "run.json").read_text())["summary"]
     assert any("telemetry period" in e for e in summary["events"])

@@ -157,7 +157,7 @@ def test_live_view_on_a_terminal_redraws_in_place():
     env = {**os.environ, "COLUMNS": "120", "LINES": "60", "TERM": "xterm-256color"}
     env.pop("NO_COLOR", None)
     p = subprocess.Popen([sys.executable, "-m", "rctfc", "dash", f"udpout:127.0.0.1:{veh.port}",
-                          "--seconds", "1.5", "--rate", "10"], stdout=slave, stderr=slave, env=env)
+                          "--seconds", "1.5", "--refresh", "10"], stdout=slave, stderr=slave, env=env)
     os.close(slave)
     chunks = []
     end = time.monotonic() + 60

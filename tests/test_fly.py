@@ -29,7 +29,7 @@ def only_folder(parent: Path) -> Path:
 
 
 def test_fly_hover_writes_summary_and_complete_logs(tmp_path):
-    r = rctfc("fly", "mission/hover.yaml", "--duration", "4", "--log", str(tmp_path))
+    r = rctfc("fly", "mission/hover.yaml", "--duration", "4", "--log-dir", str(tmp_path))
     assert r.returncode == 0, r.stdout + r.stderr
     assert "outcome      flown (exit 0)" in r.stdout
     assert "RMS error" in r.stdout and "saturation" in r.stdout and "failsafes    0" in r.stdout
@@ -61,7 +61,7 @@ def test_fly_hover_writes_summary_and_complete_logs(tmp_path):
 
 
 def test_fly_max_rms_verdict_fails_with_exit_1(tmp_path):
-    r = rctfc("fly", "mission/hover.yaml", "--duration", "3", "--log", str(tmp_path), "--max-rms", "0.0000001")
+    r = rctfc("fly", "mission/hover.yaml", "--duration", "3", "--log-dir", str(tmp_path), "--max-rms", "0.0000001")
     assert r.returncode == 1, r.stdout + r.stderr
     assert "verdict      fail" in r.stdout
 
@@ -69,14 +69,14 @@ def test_fly_max_rms_verdict_fails_with_exit_1(tmp_path):
 def test_fly_bad_mission_is_exit_2_and_starts_nothing(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("version: 1\nname: x\nsegments:\n  - type: warp\n")
-    r = rctfc("fly", str(bad), "--log", str(tmp_path / "runs"))
+    r = rctfc("fly", str(bad), "--log-dir", str(tmp_path / "runs"))
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "bad.yaml" in r.stderr
     assert not (tmp_path / "runs").exists()
 
 
 def test_control_without_vehicle_is_exit_3():
-    r = rctfc("control", "--link", "udpout:127.0.0.1:9", "--mission", "mission/hover.yaml",
+    r = rctfc("control", "--connect", "udpout:127.0.0.1:9",  "mission/hover.yaml",
               "--heartbeat-timeout", "1")
     assert r.returncode == 3
     assert "no autopilot HEARTBEAT" in r.stderr
@@ -84,7 +84,7 @@ def test_control_without_vehicle_is_exit_3():
 
 def test_interrupted_flight_leaves_flushed_logs_and_exit_130(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "rctfc", "fly", "mission/paper_sine.yaml", "--scenario", "paper",
-                             "--log", str(tmp_path)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             "--log-dir", str(tmp_path)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=ENV)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
@@ -107,7 +107,7 @@ SHIPPED = sorted(p.name for p in (ROOT / "mission").iterdir() if p.suffix in (".
 
 @pytest.mark.parametrize("mission", SHIPPED)
 def test_fly_every_shipped_mission_short_variant(tmp_path, mission):
-    r = rctfc("fly", f"mission/{mission}", "--duration", "2.5", "--metrics-from", "0", "--log", str(tmp_path))
+    r = rctfc("fly", f"mission/{mission}", "--duration", "2.5", "--metrics-from", "0", "--log-dir", str(tmp_path))
     assert r.returncode == 0, r.stdout + r.stderr
     info = json.loads((only_folder(tmp_path) / "run.json").read_text())
     assert info["summary"]["outcome"] == "flown"
@@ -118,7 +118,7 @@ def test_fly_every_shipped_mission_short_variant(tmp_path, mission):
 
 def test_fly_connect_uses_a_running_simulator(sim_factory, tmp_path):
     sim = sim_factory()
-    r = rctfc("fly", "mission/hover.yaml", "--connect", sim.connect_url, "--duration", "2", "--log", str(tmp_path))
+    r = rctfc("fly", "mission/hover.yaml", "--connect", sim.connect_url, "--duration", "2", "--log-dir", str(tmp_path))
     assert r.returncode == 0, r.stdout + r.stderr
     info = json.loads((only_folder(tmp_path) / "run.json").read_text())
     assert info["connect"] == sim.connect_url and info["simulator"] is None
@@ -146,7 +146,7 @@ def test_fly_bad_input_gives_one_line_and_exit_2(tmp_path, name):
     path = tmp_path / name
     content, expected = BAD_MISSIONS[name]
     path.write_text(content)
-    r = rctfc("fly", str(path), "--log", str(tmp_path / "runs"))
+    r = rctfc("fly", str(path), "--log-dir", str(tmp_path / "runs"))
     assert r.returncode == 2, r.stdout + r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and name in lines[0] and expected in lines[0], lines
@@ -154,7 +154,7 @@ def test_fly_bad_input_gives_one_line_and_exit_2(tmp_path, name):
 
 
 def test_fly_realtime_with_speed_factor(tmp_path):
-    r = rctfc("fly", "mission/hover.yaml", "--realtime", "--speed", "2", "--duration", "3", "--log", str(tmp_path))
+    r = rctfc("fly", "mission/hover.yaml", "--realtime", "--speed", "2", "--duration", "3", "--log-dir", str(tmp_path))
     assert r.returncode == 0, r.stdout + r.stderr
     info = json.loads((only_folder(tmp_path) / "run.json").read_text())
     assert info["clock"] == "realtime"
@@ -166,7 +166,7 @@ def test_fly_realtime_with_speed_factor(tmp_path):
 
 
 def test_fly_rate_sets_both_the_controller_and_the_simulator(tmp_path):
-    r = rctfc("fly", "mission/hover.yaml", "--rate", "500", "--duration", "2", "--log", str(tmp_path))
+    r = rctfc("fly", "mission/hover.yaml", "--control-rate", "500", "--duration", "2", "--log-dir", str(tmp_path))
     assert r.returncode == 0, r.stdout + r.stderr
     info = json.loads((only_folder(tmp_path) / "run.json").read_text())
     assert info["rate_hz"] == 500

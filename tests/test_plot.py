@@ -26,7 +26,7 @@ def flight_log(tmp_path_factory) -> Path:
     """One real flight: simulator and controller processes in lockstep (hover mission, ~7 s wall)."""
     parent = tmp_path_factory.mktemp("flights")
     proc = subprocess.run(
-        [sys.executable, "-m", "rctfc", "fly", "mission/hover.yaml", "--log", str(parent), "--no-color"],
+        [sys.executable, "-m", "rctfc", "fly", "mission/hover.yaml", "--log-dir", str(parent), "--no-color"],
         cwd=ROOT, capture_output=True, text=True, timeout=180,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from conftest import ROOT
+from conftest import ROOT, only_flight
 from pymavlink import mavutil
 
 from rctfc.link import open_link, parse_signing_key
@@ -24,15 +24,16 @@ def test_signing_key_forms():
 def test_signed_controller_flies_a_signed_vehicle(sim_factory, tmp_path):
     report = tmp_path / "sim.json"
     sim = sim_factory("--signing-key", KEY, "--report", str(report))
-    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--link", sim.connect_url, "--mission",
-                        "mission/hover.yaml", "--duration", "2", "--signing-key", KEY, "--log", str(tmp_path / "log")],
+    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--connect", sim.connect_url,
+                        "mission/hover.yaml", "--duration", "2", "--signing-key", KEY,
+                        "--log-dir", str(tmp_path / "log")],
                        cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stdout + r.stderr
     sim.stop()
     rep = json.loads(report.read_text())
     assert rep["signed"] and rep["counters"]["steps"] >= 2000 and rep["counters"]["bad_data"] == 0
     # What the vehicle sent was signed: the controller's .tlog holds signed packets (13-byte signature).
-    log = mavutil.mavlink_connection(str(tmp_path / "log" / "flight.tlog"), dialect="common")
+    log = mavutil.mavlink_connection(str(only_flight(tmp_path / "log") / "flight.tlog"), dialect="common")
     log.setup_signing(parse_signing_key(KEY), sign_outgoing=False)
     kinds = {(m.get_srcComponent(), m.get_type()): m.get_signed()
              for m in iter(lambda: log.recv_match(type=["ATTITUDE_QUATERNION", "SET_ACTUATOR_CONTROL_TARGET"]), None)}

@@ -333,7 +333,7 @@ def test_rearming_after_an_automatic_landing_does_not_disarm_at_once(sim_factory
 
 
 def test_stream_rates_from_the_command_line(sim_factory):
-    sim = sim_factory("--realtime", "--rate", "ATTITUDE=50", "--rate", "vfr_hud=0")
+    sim = sim_factory("--realtime", "--stream-rate", "ATTITUDE=50", "--stream-rate", "vfr_hud=0")
     conn = peer(sim.connect_url)
     recv_until(conn, lambda m: m.get_type() == "ATTITUDE")
     stamps = [recv_until(conn, lambda m: m.get_type() == "ATTITUDE").time_boot_ms for _ in range(5)]
@@ -346,8 +346,9 @@ def test_bad_stream_rate_is_a_one_line_error():
     import subprocess
     import sys
 
-    r = subprocess.run([sys.executable, "-m", "sim", "--rate", "NOPE=5"], capture_output=True, text=True, timeout=30)
-    assert r.returncode == 2 and "--rate 'NOPE=5'" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    r = subprocess.run([sys.executable, "-m", "sim", "--stream-rate", "NOPE=5"], capture_output=True, text=True,
+                       timeout=30)
+    assert r.returncode == 2 and "--stream-rate 'NOPE=5'" in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
 def test_realtime_speed_factor_paces_sim_time(sim_factory, tmp_path):

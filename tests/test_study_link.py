@@ -23,7 +23,7 @@ def test_lockstep_chatters_like_the_float32_model(tmp_path: Path) -> None:
     sets = [a for k, v in EQ16.items() for a in ("--set", f"{k}={v}")]
     proc = subprocess.run(
         [sys.executable, "-m", "rctfc", "fly", "mission/paper_sine.yaml", "--scenario", "paper", "--duration", "8",
-         "--log", str(tmp_path), "--no-color", *sets],
+         "--log-dir", str(tmp_path), "--no-color", *sets],
         cwd=ROOT, capture_output=True, text=True, timeout=180,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -116,11 +116,12 @@ def lockstep_rct(duration_s: float) -> tuple[float, float]:
     try:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "rctfc", "control", "--link", url, "--mission",
+            subprocess.run([sys.executable, "-m", "rctfc", "control", "--connect", url,
                             "mission/paper_sine.yaml", "--scenario", "paper", "--duration", str(duration_s),
-                            "--log", tmp], cwd=ROOT, check=True, capture_output=True, env=ENV)
+                            "--log-dir", tmp], cwd=ROOT, check=True, capture_output=True, env=ENV)
             wall = time.perf_counter() - t0
-            cycles = json.loads((Path(tmp) / "run.json").read_text())["summary"]["control_cycles"]
+            (folder,) = Path(tmp).iterdir()  # the flight's own folder under --log-dir
+            cycles = json.loads((folder / "run.json").read_text())["summary"]["control_cycles"]
     finally:
         proc.terminate()
         proc.wait()

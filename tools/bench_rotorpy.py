@@ -165,9 +165,9 @@ def _lockstep_once(scenario: Path, controller: str, duration_s: float, tmp: Path
         marks: list[tuple[float, float]] = []  # (wall s, mission s)
         with open(log / "stderr.txt", "w") as err:
             t0 = time.perf_counter()
-            ctl = subprocess.Popen([py, "-m", "rctfc", "control", "--link", m.group(1), "--mission",
+            ctl = subprocess.Popen([py, "-m", "rctfc", "control", "--connect", m.group(1),
                                     "mission/paper_sine.yaml", "--scenario", str(scenario), "--controller", controller,
-                                    "--duration", str(duration_s), "--log", str(log), "--progress",
+                                    "--duration", str(duration_s), "--log-dir", str(log), "--progress",
                                     "--metrics-from", str(metrics_from(duration_s))],
                                    cwd=ROOT, stdout=subprocess.PIPE, stderr=err, text=True, env=env)
             for line in ctl.stdout:
@@ -177,7 +177,8 @@ def _lockstep_once(scenario: Path, controller: str, duration_s: float, tmp: Path
             wall = time.perf_counter() - t0
         if rc != 0:
             raise RuntimeError(f"rctfc control exited {rc}: {(log / 'stderr.txt').read_text()[-500:]}")
-        summary = json.loads((log / "run.json").read_text())["summary"]
+        (folder,) = [p for p in log.iterdir() if p.is_dir()]  # the flight's own folder under --log-dir
+        summary = json.loads((folder / "run.json").read_text())["summary"]
     finally:
         sim.terminate()
         sim.wait()

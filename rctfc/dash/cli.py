@@ -7,6 +7,7 @@ import math
 import sys
 import threading
 
+from rctfc.cliargs import add_alias
 from rctfc.errors import InputError, LinkError
 
 
@@ -18,15 +19,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=None,
                         help="how long to collect with --once (default 2), or to run the live view (default: "
                         "until Ctrl-C)")
-    parser.add_argument("--rate", type=float, default=5.0, help="redraw rate in Hz (default 5; data is read "
-                        "at full rate)")
+    parser.add_argument("--refresh", type=float, default=5.0, metavar="HZ",
+                        help="redraw rate in Hz (default 5; data is read at full rate)")
+    add_alias(parser, "--rate", "--refresh", "refresh", type=float)
     parser.add_argument("--no-heartbeat", action="store_true",
                         help="send nothing at all (default: a GCS HEARTBEAT once a second, so that udpout "
                         "peers learn our address)")
     parser.add_argument("--timesync", action="store_true",
                         help="also send a TIMESYNC request once a second and show the round trip")
-    parser.add_argument("--sysid", type=int, default=None,
+    parser.add_argument("--system-id", type=int, default=None,
                         help="vehicle system id to show (default: the first vehicle HEARTBEAT)")
+    add_alias(parser, "--sysid", "--system-id", "system_id", type=int)
     parser.add_argument("--stale", type=float, default=2.0, help="seconds without data before it is shown "
                         "as STALE (default 2)")
     parser.add_argument("--dialect", default="common", help="pymavlink MAVLink 2 dialect (default common)")
@@ -44,13 +47,13 @@ def _check(args: argparse.Namespace) -> None:
             raise InputError(f"--{name} {value}: must be a positive number")
 
     positive("seconds", args.seconds)
-    positive("rate", args.rate, False)
+    positive("refresh", args.refresh, False)
     positive("stale", args.stale, False)
     positive("plain-every", args.plain_every, False)
-    if args.rate > 50:
-        raise InputError(f"--rate {args.rate}: at most 50 Hz (data is read at full rate anyway)")
-    if args.sysid is not None and not 1 <= args.sysid <= 255:
-        raise InputError(f"--sysid {args.sysid}: must be 1..255")
+    if args.refresh > 50:
+        raise InputError(f"--refresh {args.refresh}: at most 50 Hz (data is read at full rate anyway)")
+    if args.system_id is not None and not 1 <= args.system_id <= 255:
+        raise InputError(f"--system-id {args.system_id}: must be 1..255")
     if args.width is not None and not 40 <= args.width <= 1000:
         raise InputError(f"--width {args.width}: must be 40..1000")
 
@@ -74,15 +77,15 @@ def run(args: argparse.Namespace) -> int:
     if args.once:
         seconds = args.seconds or 2.0
         model = collect(args.url, seconds, heartbeat=not args.no_heartbeat, timesync=args.timesync,
-                        sysid=args.sysid, stale_s=args.stale, dialect=args.dialect, on_open=_announce)
+                        sysid=args.system_id, stale_s=args.stale, dialect=args.dialect, on_open=_announce)
         if model.link.messages == 0:
             lk = model.link
             extra = f" ({lk.bad_datagrams} invalid datagrams, {lk.bad_bytes} bad bytes)" if lk.bad_bytes else ""
             raise LinkError(f"no MAVLink message received on {args.url} in {seconds:g} s{extra}")
         _console(args).print(render(model, f"rctfc dash {args.url}"))
         return 0
-    run_dashboard(args.url, console=_console(args), seconds=args.seconds, redraw_hz=args.rate,
-                  heartbeat=not args.no_heartbeat, timesync=args.timesync, sysid=args.sysid,
+    run_dashboard(args.url, console=_console(args), seconds=args.seconds, redraw_hz=args.refresh,
+                  heartbeat=not args.no_heartbeat, timesync=args.timesync, sysid=args.system_id,
                   stale_s=args.stale, dialect=args.dialect, plain_every_s=args.plain_every, on_open=_announce)
     return 0
 

@@ -17,38 +17,14 @@ import socket
 import time
 from typing import Any
 
+from rctfc.cliargs import parse_url
 from rctfc.dash.model import TelemetryModel
 from rctfc.errors import InputError, LinkError
 
-URL_FORMS = ("udpin:HOST:PORT, udpout:HOST:PORT, udp:HOST:PORT, udpbcast:HOST:PORT, tcp:HOST:PORT, "
-             "tcpin:HOST:PORT, mcast:[IP:PORT], HOST:PORT (= udpin), or a serial device /dev/tty...[,BAUD]")
-NET_PREFIXES = ("udpin:", "udpout:", "udpbcast:", "udp:", "tcpin:", "tcp:")
 MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, MAV_STATE_ACTIVE = 6, 8, 4
 MAV_COMP_ID_MISSIONPLANNER = 190
 UDP_RCVBUF_BYTES = 4 << 20
 READ_BYTES = 65536
-
-
-def parse_url(url: str) -> tuple[str, int | None]:
-    """Check a connection string; returns (mavutil device, baud or None). Raises InputError."""
-    u = url.strip()
-    if re.fullmatch(r"[\w.\-]+:\d+", u):
-        u = "udpin:" + u
-    for prefix in NET_PREFIXES:
-        if u.startswith(prefix):
-            hostport = u[len(prefix):]
-            m = re.fullmatch(r"([\w.\-]+):(\d+)", hostport)
-            if not m or not 0 <= int(m.group(2)) <= 65535:
-                raise InputError(f"dash URL {url!r}: expected {prefix}HOST:PORT with PORT 0..65535")
-            if int(m.group(2)) == 0 and prefix in ("udpout:", "tcp:", "udpbcast:"):
-                raise InputError(f"dash URL {url!r}: {prefix} needs a real PORT (1..65535)")
-            return u, None
-    if u.startswith("mcast:"):
-        return u, None
-    m = re.fullmatch(r"(/dev/[\w./\-]+|COM\d+)(?:,(\d+))?", u)
-    if m:
-        return m.group(1), int(m.group(2)) if m.group(2) else 57600
-    raise InputError(f"dash URL {url!r}: not a MAVLink connection string (allowed: {URL_FORMS})")
 
 
 def load_dialect(name: str) -> Any:

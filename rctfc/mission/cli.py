@@ -5,28 +5,53 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import textwrap
 from pathlib import Path
 
 import yaml
 
+from rctfc.cliargs import HelpFormatter, add_alias
 from rctfc.errors import EXIT_BAD_INPUT, EXIT_OK, InputError
+
+ACTIONS = {
+    "check": ("validate mission files without flying (YAML, .plan, QGC WPL 110)",
+              "Loads each file as `rctfc fly` would and reports every problem as `file:line: field: what is wrong "
+              "(allowed: ...)`; exit 0 if all are valid, 2 otherwise. A valid mission prints its summary.",
+              "rctfc mission check mission/*.yaml"),
+    "import": ("convert a QGroundControl .plan or QGC WPL 110 file into a YAML mission",
+               "Reads the plan's takeoff, waypoints and landing (flat earth about the first position) and "
+               "writes an equivalent YAML mission (`version: 1`), flown smoothly (minimum snap) or along "
+               "straight lines; the result is checked like `mission check` before it is written.",
+               "rctfc mission import mission/qgc_survey.plan -o survey.yaml"),
+    "sample": ("print the reference as CSV (t, pos, vel, acc, yaw) for inspection",
+               "Samples the mission's reference trajectory every --dt seconds from 0 to its end and prints one CSV "
+               "row per sample (NED metres, m/s, m/s^2, yaw in radians).",
+               "rctfc mission sample mission/circle.yaml --dt 0.5 | head"),
+}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
-    p = sub.add_parser("check", help="validate mission files without flying (YAML, .plan, QGC WPL 110)")
-    p.add_argument("files", nargs="+", metavar="FILE")
-    p = sub.add_parser("import", help="convert a QGroundControl .plan or QGC WPL 110 file into a YAML mission")
-    p.add_argument("file", metavar="FILE")
-    p.add_argument("-o", "--output", metavar="OUT.yaml", help="write here (default: standard output)")
+
+    def action(name: str) -> argparse.ArgumentParser:
+        help_text, description, example = ACTIONS[name]
+        return sub.add_parser(name, help=help_text, description=f"{help_text}.\n\n{textwrap.fill(description, 78)}",
+                              formatter_class=HelpFormatter, epilog=f"example:\n  {example}")
+
+    p = action("check")
+    p.add_argument("files", nargs="+", metavar="FILE", help="mission files")
+    p = action("import")
+    p.add_argument("file", metavar="FILE", help="QGroundControl .plan (JSON) or QGC WPL 110 text file")
+    p.add_argument("-o", "--out", metavar="OUT.yaml", help="write here (default: standard output)")
+    add_alias(p, "--output", "--out", "out")
     p.add_argument("--speed", type=float, metavar="M_S",
                    help="speed along the path, m/s (default: the plan's hoverSpeed, else 2); lowered if the "
                    "limits need it")
     p.add_argument("--style", choices=["smooth", "lines"], default="smooth",
                    help="smooth: minimum-snap through the waypoints; lines: straight lines, stop at each")
-    p = sub.add_parser("sample", help="print the reference as CSV (t, pos, vel, acc, yaw) for inspection")
-    p.add_argument("file", metavar="FILE")
-    p.add_argument("--dt", type=float, default=0.1, metavar="S", help="sample period, s (default 0.1)")
+    p = action("sample")
+    p.add_argument("file", metavar="FILE", help="mission file")
+    p.add_argument("--dt", type=float, default=0.1, metavar="S", help="sample period, s")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -87,23 +112,50 @@ def _import(args: argparse.Namespace) -> int:
     src = Path(args.file)
     if args.speed is not None and not (math.isfinite(args.speed) and args.speed > 0):
         raise InputError(f"--speed: {args.speed:g} (allowed: a speed > 0 m/s)")
-    if args.output and Path(args.output).resolve() == src.resolve():
-        raise InputError(f"{args.output}: -o: would overwrite the input (allowed: another path)")
+    if args.out and Path(args.out).resolve() == src.resolve():
+        raise InputError(f"{args.out}: -o: would overwrite the input (allowed: another path)")
+    if args.out:
+        _check_output_file(args.out)
     try:
         text = src.read_text(encoding="utf-8")
     except OSError as e:
         raise InputError(f"{src}: cannot read: {e.strerror} (allowed: a readable .plan or QGC WPL 110 file)") from e
+    except UnicodeDecodeError:
+        raise InputError(f"{src}: not UTF-8 text, a binary file? (allowed: a QGroundControl .plan (JSON) or "
+                         "QGC WPL 110 text file)") from None
     data = qgc.import_text(text, str(src), speed_m_s=args.speed, style=args.style)
     mission = mission_from_data(data, str(src))  # raises InputError if the result is not flyable
     header = (f"rctfc mission: imported from {src.name} by `rctfc mission import` (style {args.style}).\n"
               "Frame NED about the origin below (flat earth), metres, seconds, degrees; z is down.")
     text_out = mission_yaml(data, header)
-    if args.output:
-        Path(args.output).write_text(text_out, encoding="utf-8")
-        print(f"wrote {args.output}: " + "\n".join(mission.summary()))
+    if args.out:
+        try:
+            Path(args.out).write_text(text_out, encoding="utf-8")
+        except OSError as e:
+            raise InputError(f"-o {args.out}: cannot write: {e.strerror} (allowed: a writable file path)") from None
+        print(f"wrote {args.out}: " + "\n".join(mission.summary()))
     else:
         sys.stdout.write(text_out)
     return EXIT_OK
+
+
+def _check_output_file(out: str) -> None:
+    """-o names a file we can create or replace, in an existing folder: refused before anything is read."""
+    import os
+
+    p = Path(out)
+    parent = p.parent
+    problem = None
+    if p.is_dir():
+        problem = "is a folder"
+    elif not parent.is_dir():
+        problem = f"folder {parent} does not exist"
+    elif (p.exists() and not os.access(p, os.W_OK)) or (not p.exists() and not os.access(parent, os.W_OK | os.X_OK)):
+        problem = "not writable"
+    elif p.exists() and not p.is_file():
+        problem = "not a regular file"
+    if problem:
+        raise InputError(f"-o {out}: {problem} (allowed: a writable file path in an existing folder)")
 
 
 def _sample(args: argparse.Namespace) -> int:

@@ -5,8 +5,15 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-from pathlib import Path
 
+from rctfc.cliargs import (
+    add_alias,
+    add_mission_argument,
+    check_link_url,
+    flight_folder,
+    resolve_mission,
+    writable_folder,
+)
 from rctfc.errors import EXIT_INTERRUPTED, InputError, RctfcError
 from rctfc.link import parse_signing_key
 from rctfc.node.output import PROFILES, rct_stages
@@ -20,9 +27,10 @@ def add_controller_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-rct", action="store_true", help="RCT controller with the robust compensators off")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="controller option, e.g. --set gain_reading=literal --set g_tau=250,250,100 (repeatable)")
-    p.add_argument("--rate", type=float, default=None,
+    p.add_argument("--control-rate", type=float, default=None, metavar="HZ",
                    help="control rate in Hz (default: the scenario's control_rate_hz; rctfc fly also sets the "
                         "simulator's)")
+    add_alias(p, "--rate", "--control-rate", "control_rate", type=float)
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="fly only the first S seconds of the mission (short test variants)")
     p.add_argument("--signing-key", default=None, metavar="KEY",
@@ -40,13 +48,19 @@ def add_controller_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--link", default="udpout:127.0.0.1:14540",
+    add_mission_argument(p)
+    p.add_argument("--connect", default="udpout:127.0.0.1:14540", metavar="URL",
                    help="the vehicle, a pymavlink connection string (default %(default)s)")
-    p.add_argument("--mission", required=True, help="mission YAML file (mission/*.yaml)")
+    add_alias(p, "--link", "--connect", "connect")
     p.add_argument("--scenario", default=None,
                    help="scenario whose NOMINAL vehicle parameters the controller uses (default: the mission's "
                         "suggestion, else nominal); the true plant is never read")
-    p.add_argument("--log", default=None, metavar="DIR", help="write flight.tlog, flight.csv and run.json here")
+    p.add_argument("--log-dir", default=None, metavar="DIR",
+                   help="parent folder: the flight writes flight.tlog, flight.csv and run.json into a fresh "
+                        "DIR/STAMP-MISSION-SCENARIO-CONTROLLER/ (default: no log)")
+    p.add_argument("--log-folder", default=None, help=argparse.SUPPRESS)  # the exact folder (rctfc fly)
+    add_alias(p, "--log", "--log-dir", "log_folder",
+              note=" (--log named the folder itself; --log-dir DIR is its parent: each flight gets its own folder)")
     p.add_argument("--heartbeat-timeout", type=float, default=10.0, help="seconds to wait for the vehicle")
     p.add_argument("--stale-timeout", type=float, default=0.5,
                    help="no new state this long (wall s): report stale telemetry, hold the last command")
@@ -77,13 +91,13 @@ def build(args: argparse.Namespace):
     from rctfc.mission import load_mission
     from sim.scenario import load_scenario
 
-    mission = load_mission(args.mission)
+    mission = load_mission(resolve_mission(args))
     if args.duration is not None and args.duration <= 0:
         raise InputError(f"--duration: must be > 0 s, got {args.duration:g}")
     scenario = load_scenario(args.scenario or mission.scenario or "nominal")
-    rate = args.rate or scenario.control_rate_hz
+    rate = args.control_rate if args.control_rate is not None else scenario.control_rate_hz
     if rate <= 0:
-        raise InputError(f"--rate: must be > 0 Hz, got {rate:g}")
+        raise InputError(f"--control-rate: must be > 0 Hz, got {rate:g}")
     options = parse_options(args.set, args.no_rct)
     if args.no_rct and args.controller != "rct":
         raise InputError(f"--no-rct: only applies to --controller rct, not {args.controller}")
@@ -110,13 +124,23 @@ def run(args: argparse.Namespace) -> int:
     if not 0 < args.stale_timeout < args.lost_timeout:
         raise InputError("--stale-timeout and --lost-timeout: need 0 < stale < lost, got "
                          f"{args.stale_timeout:g} and {args.lost_timeout:g}")
-    cfg = NodeConfig(link_url=args.link, heartbeat_timeout_s=args.heartbeat_timeout, metrics_from_s=metrics_from,
+    check_link_url(args.connect, "--connect")
+    key = parse_signing_key(args.signing_key) if args.signing_key is not None else None
+    log_dir = writable_folder(args.log_folder, "--log") if args.log_folder else None
+    if log_dir is None and args.log_dir:
+        log_dir = flight_folder(args.log_dir, mission.name, scenario.name, controller_label(args))
+        print(f"rctfc control: log {log_dir}", flush=True)
+    cfg = NodeConfig(link_url=args.connect, heartbeat_timeout_s=args.heartbeat_timeout, metrics_from_s=metrics_from,
                      stale_s=args.stale_timeout, lost_s=args.lost_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
-                     signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None,
-                     log_dir=Path(args.log) if args.log else None, run_info={**info, "link": args.link},
+                     signing_key=key, log_dir=log_dir, run_info={**info, "link": args.connect},
                      progress=_print_progress if args.progress else None, rate_hz=info["rate_hz"])
     setup = OutputSetup(args.output, scenario.nominal, args.hover_throttle)
     return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration, setup=setup)
+
+
+def controller_label(args: argparse.Namespace) -> str:
+    """The controller as folder names and summaries say it: rct, rct-norct, pid, se3."""
+    return args.controller + ("-norct" if args.no_rct else "")
 
 
 def _print_progress(t_s: float, duration_s: float, err_m: float) -> None:
