@@ -139,7 +139,7 @@ def test_seed_range_is_checked(tmp_path, capsys):
     assert "--seed: -1 is out of range" in err
     runs = tmp_path / "runs"
     hover = Path(__file__).resolve().parents[1] / "mission" / "hover.yaml"
-    err = one_line_refusal(capsys, ["fly", str(hover), "--seed", str(2**40), "--log", str(runs)])
+    err = one_line_refusal(capsys, ["fly", str(hover), "--seed", str(2**40), "--log-dir", str(runs)])
     assert "--seed:" in err and not runs.exists()  # refused before anything is created
 
 

@@ -231,7 +231,7 @@ def test_lockstep_processes_honour_the_transport_delay_like_the_in_process_loop(
     state), and differently from the undelayed paper scenario."""
     proc = subprocess.run(
         [sys.executable, "-m", "rctfc", "fly", "mission/paper_sine.yaml", "--scenario", "paper_delay",
-         "--duration", "8", "--log", str(tmp_path), "--no-color"],
+         "--duration", "8", "--log-dir", str(tmp_path), "--no-color"],
         cwd=ROOT, capture_output=True, text=True, timeout=240,
     )
     assert proc.returncode in (0, 1), proc.stdout + proc.stderr
