@@ -184,9 +184,15 @@ def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
         parse_signing_key(args.signing_key)
     mission, scenario, _, _, _ = build(args)  # mission, scenario, --duration, --control-rate, --set, --no-rct
     if args.connect is None:
+        from rctfc.mission.flyable import check_flyable
         from sim.cli import apply_control_rate
 
         apply_control_rate(scenario, args.control_rate, lockstep=not args.realtime)
+        problems = check_flyable(mission, scenario)  # our simulator: we know its ground, tilt and rotors
+        if problems:
+            more = f" (and {len(problems) - 1} more: rctfc mission check {args.mission} --scenario " \
+                   f"{args.scenario or mission.scenario or 'nominal'})" if len(problems) > 1 else ""
+            raise InputError(f"not flyable: {problems[0]}{more}")
     return mission, scenario
 
 

@@ -16,8 +16,10 @@ from rctfc.errors import EXIT_BAD_INPUT, EXIT_OK, InputError
 ACTIONS = {
     "check": ("validate mission files without flying (YAML, .plan, QGC WPL 110)",
               "Loads each file as `rctfc fly` would and reports every problem as `file:line: field: what is wrong "
-              "(allowed: ...)`; exit 0 if all are valid, 2 otherwise. A valid mission prints its summary.",
-              "rctfc mission check mission/*.yaml"),
+              "(allowed: ...)`, including a reference that leaves the scenario's flyable space (below its ground, "
+              "past its crash tilt, beyond its rotors' thrust); exit 0 if all are valid, 2 otherwise. A valid "
+              "mission prints its summary.",
+              "rctfc mission check mission/paper_sine.yaml --scenario nominal"),
     "import": ("convert a QGroundControl .plan or QGC WPL 110 file into a YAML mission",
                "Reads the plan's takeoff, waypoints and landing (flat earth about the first position) and "
                "writes an equivalent YAML mission (`version: 1`), flown smoothly (minimum snap) or along "
@@ -40,6 +42,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     p = action("check")
     p.add_argument("files", nargs="+", metavar="FILE", help="mission files")
+    p.add_argument("--scenario", default=None, metavar="NAME|PATH",
+                   help="also check that the reference stays in this scenario's flyable space (ground, crash tilt, "
+                        "rotor thrust of the true plant; default: the scenario rctfc fly would use, the mission's "
+                        "own or nominal)")
     p = action("import")
     p.add_argument("file", metavar="FILE", help="QGroundControl .plan (JSON) or QGC WPL 110 text file")
     p.add_argument("-o", "--out", metavar="OUT.yaml", help="write here (default: standard output)")
@@ -59,11 +65,20 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
+    from rctfc.mission.flyable import check_flyable
     from rctfc.mission.schema import check_mission
+    from sim.scenario import load_scenario
 
+    fixed = load_scenario(args.scenario) if args.scenario else None
     status = EXIT_OK
     for f in args.files:
         mission, problems = check_mission(f)
+        scenario = None
+        if mission is not None:
+            scenario = fixed or load_scenario(mission.scenario or "nominal")
+            problems = check_flyable(mission, scenario)
+            if problems:
+                mission = None
         if mission is None:
             status = EXIT_BAD_INPUT
             sys.stdout.flush()
@@ -73,7 +88,7 @@ def _check(args: argparse.Namespace) -> int:
                   flush=True)
             continue
         lines = mission.summary()
-        print(f"{f}: ok: {lines[0]}")
+        print(f"{f}: ok: {lines[0]}; flyable in scenario {scenario.name}")
         for line in lines[1:]:
             print(line)
         sys.stdout.flush()
