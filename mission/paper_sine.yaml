@@ -1,4 +1,4 @@
-# The paper scenario reference (NOTES.md "The paper scenario"): p^r = (sin t, sin t, sin t) m in NED,
+# The paper scenario reference (docs/DESIGN.md#the-paper-scenario): p^r = (sin t, sin t, sin t) m in NED,
 # from rest at the origin, entering through a C3 septic envelope over the first 4 s, 30 s in all.
 # z is DOWN in NED: the z reference goes 1 m below the start. The paper's world has no ground, so the
 # vehicle starts at rest in free air (start: air) and the scenario disables the ground plane.
@@ -9,7 +9,7 @@ frame: NED
 units: {length: m, time: s, angle: deg}
 start: air
 scenario: paper
-metrics_from_s: 5.0                  # RMS / max tracking errors over t >= 5 s (NOTES.md)
+metrics_from_s: 5.0                  # RMS / max tracking errors over t >= 5 s (docs/DESIGN.md#the-paper-scenario)
 segments:
   - type: sine
     duration_s: 30.0

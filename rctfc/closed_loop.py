@@ -6,7 +6,7 @@ plant substeps; the scenario's transport delays and sensor latency shift both ex
 simulator process (sim/rig.py). Metrics: RMS and max position error per axis over t >= t_from.
 
 Also SineReference: the paper scenario's reference p^r = A sin(w t + phase) + offset per axis (NED),
-faded in with a septic (C3) blend over ramp_s so that it starts at rest (NOTES.md, paper scenario).
+faded in with a septic (C3) blend over ramp_s so that it starts at rest (docs/DESIGN.md#the-paper-scenario).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """MAVLink 2 endpoints (the link layer).
 
 `open_link(url)` takes a pymavlink connection string. UDP strings get the fast path: a bare pymavlink
-`MAVLink` object on our own socket (NOTES.md: +35-49 % over `mavutil`). Anything else (tcp:, tcpin:,
+`MAVLink` object on our own socket (docs/DESIGN.md#speed: +35-49 % over `mavutil`). Anything else (tcp:, tcpin:,
 serial devices) goes through `mavutil`. Both expose the same small API:
 
 - `send(*msgs)`: pack the messages into one datagram (all encoding by pymavlink);

@@ -1,4 +1,4 @@
-"""Attitude channel (eqs 28-31): error sign (NOTES decision 2), torque direction, double cover,
+"""Attitude channel (eqs 28-31): error sign (docs/DESIGN.md#d2-attitude-error-sign), torque direction, double cover,
 rotation of w^r into the body frame, and a closed single-axis loop that converges."""
 
 from __future__ import annotations

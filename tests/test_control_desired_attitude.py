@@ -1,4 +1,4 @@
-"""Desired attitude (NOTES decision 5): zero yaw, thrust axis, tilt limit; desired body rates."""
+"""Desired attitude (docs/DESIGN.md#d5-desired-attitude): zero yaw, thrust axis, tilt limit; desired body rates."""
 
 from __future__ import annotations
 

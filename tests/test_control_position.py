@@ -1,5 +1,6 @@
 """Position channels (eqs 12-16, 25-27): hover, signs, tilt compensation, gravity feed-forward
-(NOTES decision 3) and the anti-windup of feeding the applied (clipped) input to the RCT filter."""
+(docs/DESIGN.md#d3-gravity-feed-forward) and the anti-windup of feeding the applied (clipped) input to the RCT
+filter."""
 
 from __future__ import annotations
 

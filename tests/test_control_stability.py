@@ -32,7 +32,7 @@ def test_paper_gain_at_1khz_ok_at_250hz_unstable(form):
 
 
 def test_error_form_reproduces_the_rules_of_thumb_of_the_notes():
-    # ZOH: g T < ~1.37 at rho = 1; with one sample of delay g T < ~0.78 (NOTES.md)
+    # ZOH: g T < ~1.37 at rho = 1; with one sample of delay g T < ~0.78 (docs/DESIGN.md#d9-rate-and-delay)
     g = max_stable_g(KP, KD, 1000.0, LoopModel("error", rho_range=(1.0, 1.0)))
     assert 1.3 < g / 1000.0 < 1.5
     g1 = max_stable_g(KP, KD, 1000.0, LoopModel("error", rho_range=(1.0, 1.0), delay_steps=1))

@@ -12,7 +12,8 @@ from rctfc.link import open_link
 
 
 def test_pymavlink_uses_the_native_crc():
-    assert common.mcrf4xx is not None  # fastcrc is installed and used: ~9 us less per message (NOTES.md)
+    # fastcrc is installed and used: ~9 us less per message (docs/DESIGN.md#m3-pymavlink)
+    assert common.mcrf4xx is not None
 
 
 def test_udp_pair_round_trip_packs_both_messages_in_one_datagram():

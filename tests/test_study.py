@@ -157,7 +157,8 @@ def test_bad_study_input() -> None:
 
 def test_rate_study_at_250_hz(tmp_path: Path) -> None:
     """At 250 Hz the paper's g_tau = 500 fails the controller's discrete stability check for the eq 16 form
-    (g T = 2 > 1.37, NOTES.md); the g_tau it recommends passes it and flies the paper scenario far better
+    (g T = 2 > 1.37, docs/DESIGN.md#d9-rate-and-delay); the g_tau it recommends passes it and flies the paper
+    scenario far better
     than RCT off. (What the paper's gains do in the nonlinear loop is the study's finding, not asserted.)"""
     r = run_rate_study(rates=(250,), duration_s=6.0, processes=2)
     rows = {row["variant"]: row for row in r["rows"]}

@@ -1,7 +1,7 @@
 """Attitude channel, eqs (28)-(31): u_tau = (u2, u3, u4) from q, w_B and the desired q^r, w_b^r.
 
-Attitude error (NOTES decision 2): q_e = (q^r)^-1 (x) q,  e_q = 2 sgn(q_e0) vec(q_e)  (actual - desired,
-so that e_q' = e_w for small errors, eq 9). A small positive roll gives e_q,x > 0 and a negative u2.
+Attitude error (docs/DESIGN.md#d2-attitude-error-sign): q_e = (q^r)^-1 (x) q,  e_q = 2 sgn(q_e0) vec(q_e)
+(actual - desired, so that e_q' = e_w for small errors, eq 9). A small positive roll gives e_q,x > 0 and a negative u2.
 e_w = w_B - R(q_e)^T w^r (w^r rotated into the current body frame; = w_B - w_b^r of the paper for small
 errors). Model per axis (eqs 10, 28):  e_q'' = A_tau^N u_tau + f0 + Delta_tau, with the known part
     f0 = -R(q_e)^T w^r' + w_B x R(q_e)^T w^r  [- J^-1 (w_B x J w_B) with the gyroscopic feed-forward],

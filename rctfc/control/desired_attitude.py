@@ -2,7 +2,7 @@
 
 u_p1 = q1 q3 + q0 q2 and u_p2 = q2 q3 - q0 q1 are half the x, y components of the desired thrust axis
 b3 = R^r e3 (body z, pointing down when level). Zero yaw, q1 q2 + q0 q3 = 0, means R^r[1,0] = 0, i.e.
-R^r = Ry(theta) Rx(phi) (NOTES decision 5). With b3 = (sin th cos ph, -sin ph, cos th cos ph):
+R^r = Ry(theta) Rx(phi) (docs/DESIGN.md#d5-desired-attitude). With b3 = (sin th cos ph, -sin ph, cos th cos ph):
     q^r = (C_th C_ph, C_th S_ph, S_th C_ph, -S_th S_ph),  C, S = cos, sin of the half angles.
 A tilt limit (not in the paper) scales the horizontal part of b3 to at most sin(tilt_max).
 """
@@ -89,8 +89,9 @@ def feedforward_rate(acc: Vec3, jerk: Vec3, snap: Vec3, g: float) -> tuple[Vec3,
 
 
 class DesiredRate:
-    """w_b^r and w_b^r' (NOTES decision 6): 'zero', 'filtered' (first-order filtered differences of q^r
-    and of the rate, time constant tau_s, exact discretisation) or 'feedforward' (feedforward_rate)."""
+    """w_b^r and w_b^r' (docs/DESIGN.md#d6-desired-body-rate): 'zero', 'filtered' (first-order filtered
+    differences of q^r and of the rate, time constant tau_s, exact discretisation) or 'feedforward'
+    (feedforward_rate)."""
 
     def __init__(self, mode: str, rate_hz: float, tau_s: float = 0.02, g: float = 9.81) -> None:
         if mode not in ("zero", "filtered", "feedforward"):

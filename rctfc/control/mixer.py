@@ -35,7 +35,7 @@ MODES = ("clip", "prioritized")
 class Mixer:
     """u1..u4 -> clipped w_i^2 -> commands c_i in [0, 1]. Nominal parameters only (rotor limits).
 
-    mode 'clip': every w_i^2 clipped on its own (NOTES.md); a saturated roll demand then also changes
+    mode 'clip': every w_i^2 clipped on its own (docs/DESIGN.md#conventions); a saturated roll demand then also changes
     thrust and yaw. mode 'prioritized': first fit the thrust, then scale roll and pitch together (same
     torque direction) into the room the thrust leaves, then clamp yaw into what is left, so that a
     saturated axis does not disturb the axes of higher priority (thrust > roll/pitch > yaw)."""

@@ -3,9 +3,10 @@
 Each channel: e'' = w + Delta with e = p - p^r, and the law sets the nominal error acceleration
     w_des = -k_p e - k_d e' + v,   v = -Phi Delta (RCT filter, eqs 15-16 and 27).
 Vertical (eq 13): w = -a_f3^N (1-2q1^2-2q2^2) u1 + f0_z, so u1 = (f0_z - w_des) / (a_f3^N max(R33, floor)),
-  f0_z = g (gravity feed-forward, NOTES decision 3) - p_z^r'' (optional reference-acceleration ff).
+  f0_z = g (gravity feed-forward, docs/DESIGN.md#d3-gravity-feed-forward) - p_z^r'' (optional
+    reference-acceleration ff).
 Longitudinal/lateral (eq 26): w = -a_fi^N u_pi f_T + f0_i, so u_pi = (f0_i - w_des) / (a_fi^N f_T),
-  with f_T = k_fw^N u1 from the vertical channel, computed first (NOTES decision 5).
+  with f_T = k_fw^N u1 from the vertical channel, computed first (docs/DESIGN.md#d5-desired-attitude).
 a_f1 = a_f2 = 2/m, a_f3 = k_fw/m (nominal). The RCT filters are fed the model acceleration of the input
 actually applied (after the tilt limit and the rotor clipping): see set_applied().
 """

@@ -1,4 +1,4 @@
-"""Options of the RCT controller: every decision where the paper is ambiguous (NOTES.md) is a field.
+"""Options of the RCT controller: every decision where the paper is ambiguous (docs/DESIGN.md, D1-D9) is a field.
 
 Gains and bandwidths default to the paper scenario: section 4's numbers in the swapped reading, g_p = 50,
 g_tau = (500, 500, 100). The structural defaults (rct_form, xy_model, ref_rate, mixer) are the robust
@@ -45,7 +45,7 @@ class RCTConfig:
         "swapped",
         "how to read section 4's k^p/k^d: 'swapped' (default) multiplies the position error by the printed "
         "k^d and the rate error by k^p, giving (s+1)^2, (s+5)^2, (s+10)^2 loops; 'literal' as eqs 13/26/29 "
-        "are written (NOTES decision 1)",
+        "are written (docs/DESIGN.md#d1-gain-reading)",
         GAIN_READINGS,
     )
     pos_kp: Vec3 = _f((2.0, 2.0, 10.0), "printed k^p_p1, k^p_p2, k^p_p3 (x, y, z)")
@@ -69,12 +69,13 @@ class RCTConfig:
         "form 'error' and tolerates lower rates). The applied input is always zero-order held",
         RCT_HOLDS,
     )
-    gravity_ff: bool = _f(True, "feed nominal gravity forward in eq 13 (NOTES decision 3)")
+    gravity_ff: bool = _f(True, "feed nominal gravity forward in eq 13 (docs/DESIGN.md#d3-gravity-feed-forward)")
     acc_ff: bool = _f(False, "feed the reference acceleration forward in eqs 13, 26 (extension)")
     gyro_ff: bool = _f(False, "feed the gyroscopic term J^-1 w x J w forward in eq 29 (extension)")
     ref_rate: str = _f(
         "feedforward",
-        "desired body rate w_b^r and its derivative (NOTES decision 6): 'feedforward' (default, from the "
+        "desired body rate w_b^r and its derivative (docs/DESIGN.md#d6-desired-body-rate): 'feedforward' "
+        "(default, from the "
         "reference's acceleration, jerk and snap; noise-free), 'filtered' (filtered derivatives of q^r: "
         "also follows the feedback part of q^r, needed by the literal gain reading, but differentiates "
         "sensor noise), 'zero' (left to the RCT: only works with rct_form=error)",
@@ -91,7 +92,8 @@ class RCTConfig:
     mixer: str = _f(
         "prioritized",
         "rotor saturation: 'prioritized' (default: thrust first, then roll/pitch scaled together, then yaw, "
-        "then clip) or 'clip' (each w_i^2 clipped on its own, NOTES; a saturated roll then also moves "
+        "then clip) or 'clip' (each w_i^2 clipped on its own, docs/DESIGN.md#conventions; a saturated roll "
+        "then also moves "
         "thrust and yaw)",
         MIXER_MODES,
     )

@@ -8,7 +8,7 @@ delay, if any); v_k comes from RCTFilter with the very coefficients the controll
 the spectral radius of that closed loop over a log grid of rho.
 
 Findings (k_p = 100, k_d = 20, rho in [0.5, 2]): form 'error' with the zero-order hold reproduces the
-rules of thumb of NOTES.md (g T < ~1.4 at rho = 1, < ~0.76 with one sample of delay) and needs
+rules of thumb of docs/DESIGN.md#d9-rate-and-delay (g T < ~1.4 at rho = 1, < ~0.76 with one sample of delay) and needs
 >= ~515 Hz for g = 500; it also has a slow closed-loop mode (~0.6 rad/s at 1 kHz) that the continuous
 design does not have. A first-order hold on the measurement chain removes that mode and is stable
 down to far lower rates (see RCTConfig.rct_hold).

@@ -22,7 +22,7 @@ from rctfc.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER_MISSION = ROOT / "mission" / "paper_sine.yaml"
-METRICS_FROM_S = 5.0  # NOTES.md, the paper scenario: metrics over t >= 5 s
+METRICS_FROM_S = 5.0  # docs/DESIGN.md#the-paper-scenario: metrics over t >= 5 s
 DIVERGED_M = 5.0  # position error norm (m) beyond which a flight counts as diverged (reference: 1 m sines)
 
 

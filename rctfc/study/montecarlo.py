@@ -3,8 +3,8 @@
 Run i draws each of m, Jx, Jy, Jz, l_rc, k_fm, k_fw (sim.scenario.UNCERTAIN_PARAMS) as nominal times
 U(FACTOR_LO, FACTOR_HI) and a phase U(0, 2 pi) for each of the six sinusoidal disturbance axes (eq 1's
 d_f, d_tau, amplitudes as in the paper), ramped in over RAMP_S so that no disturbance starts as a step
-(NOTES.md; onset="ramp", the default), or switched on at t = 0 as steps (onset="step": a random-phase
-sine then starts at its full value). The draw depends only on (seed, i), so results repeat, and every
+(docs/DESIGN.md#the-paper-scenario; onset="ramp", the default), or switched on at t = 0 as steps (onset="step":
+a random-phase sine then starts at its full value). The draw depends only on (seed, i), so results repeat, and every
 controller flies the same plant in run i (a paired comparison). Flights run in a multiprocessing Pool on
 the in-process closed loop; failures (refused, crashed, diverged, error) are counted per controller, never hidden: they
 count as +inf in the median and the worst.

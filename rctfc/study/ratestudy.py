@@ -3,8 +3,8 @@
 For each control rate (physics stays at the scenario's 1 kHz, the command held over each control period)
 the paper scenario is flown by RCT in two configurations of its filters,
   - "defaults": the controller as shipped (RCTConfig defaults),
-  - "eq 16": the paper as written (NOTES.md): the error-form filter of eq 16 (rct_form=error), w_b^r = 0,
-    the x/y nominal model on q^r,
+  - "eq 16": the paper as written (docs/DESIGN.md#d9-rate-and-delay): the error-form filter of eq 16
+    (rct_form=error), w_b^r = 0, the x/y nominal model on q^r,
 each with
   - "paper g_tau": section 4's gains, g_tau = (500, 500, 100), forced to fly (on_unstable=warn);
   - "recommended g_tau": every g_tau axis the controller's discrete stability check (stability.py)

@@ -12,13 +12,13 @@ vehicle:                          # nominal (what the controller is told)
   jz_kg_m2: 2.5
   arm_length_m: 0.2
   k_fm_m: 1.0
-  k_fw_n_s2: 1.3e-5               # not in the paper (NOTES.md gap 4): hover about 614 rad/s
+  k_fw_n_s2: 1.3e-5               # not in the paper (docs/DESIGN.md#d4-rotor-constants): hover about 614 rad/s
   w_min_rad_s: 100.0              # not in the paper either
   w_max_rad_s: 1100.0
   g_m_s2: 9.81
 
 # "Vehicle parameters are assumed to be 40% larger than the nominal parameters" (k_fw is not one of them).
-# Note: the uniform uplift leaves A_tau = l k_fw / J unchanged (NOTES.md gap 8).
+# Note: the uniform uplift leaves A_tau = l k_fw / J unchanged (docs/DESIGN.md#d8-uniform-uplift).
 uncertainty:
   mass_kg: 1.4
   jx_kg_m2: 1.4
@@ -60,6 +60,6 @@ initial:                          # at rest in free air at the origin, level
   quat: [1.0, 0.0, 0.0, 0.0]
   omega_rad_s: [0.0, 0.0, 0.0]
 
-physics_rate_hz: 1000             # the paper's gains need the attitude loop at 1 kHz (NOTES.md)
+physics_rate_hz: 1000             # the paper's gains need the attitude loop at 1 kHz (docs/DESIGN.md#d9-rate-and-delay)
 control_rate_hz: 1000
 failsafe_timeout_s: 0.5
