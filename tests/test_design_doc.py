@@ -1,5 +1,5 @@
 """docs/DESIGN.md holds the design decisions the code cites (issue 14, item 2): no tracked file cites the
-notes that are not in the repository, and every `DESIGN.md#anchor` citation names a real section."""
+notes that are not in the repository, and every citation of a DESIGN.md anchor names a real section."""
 
 from __future__ import annotations
 
