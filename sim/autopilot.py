@@ -5,9 +5,15 @@ state machine acts on each mode's kind: external (the rotors follow the offboard
 OFFBOARD, ArduPilot GUIDED), hold (the autopilot's own controller holds position; the mode at boot),
 land (it descends, then disarms), rtl (home at the current altitude, then land).
 
-Failsafe (documented behaviour): armed in an external mode with no valid command for
-`failsafe_timeout_s` of sim time -> on the ground: disarm; in the air: the land mode at
-`descent_m_s`, disarm on touchdown (or after `free_air_land_s` when the ground is disabled).
+Offboard setpoints (per-rotor or PX4 group-0 actuator controls, SET_ATTITUDE_TARGET) go through the
+input stages (sim/input_stage.py: the autopilot's inner loops and mixer), evaluated every physics step.
+
+Failsafe (documented behaviour): armed in an external mode with no valid setpoint for
+`failsafe_timeout_s` (PX4's COM_OF_LOSS_T) of sim time -> on the ground: disarm; in the air: the land
+mode at `descent_m_s`, disarm on touchdown (or after `free_air_land_s` when the ground is disabled).
+This is PX4's rule for every setpoint kind, and the simulator's own rule for per-rotor commands in
+either personality. ArduPilot GUIDED with attitude targets follows ArduPilot instead: after
+GUID_TIMEOUT it levels and holds the climb rate at zero, staying in GUIDED (`_guided_timeout`).
 A crash disarms. Each transition is announced with a STATUSTEXT.
 """
 
@@ -16,11 +22,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sim.inner_loop import DEFAULTS, control_authority
+from sim.input_stage import ATTITUDE, GROUP0, RATES, ROTORS, InputStage, Setpoint
 from sim.internal_control import HoldLandController
-from sim.params import build_params
+from sim.params import GUID_OPTION_THRUST_IS_THRUST, build_params
 from sim.personality import EXTERNAL, LAND, PX4, RTL, Mode, Personality
 
 RTL_ARRIVED_M = 0.5  # RTL: horizontal distance to home (m) at which the descent starts
+# ATTITUDE_TARGET_TYPEMASK bits (common.xml)
+IGNORE_ROLL_RATE, IGNORE_PITCH_RATE, IGNORE_YAW_RATE = 1, 2, 4
+THRUST_BODY_SET, IGNORE_THROTTLE, IGNORE_ATTITUDE = 32, 64, 128
 
 # MAVLink enum values used here (common.xml).
 SEVERITY_CRITICAL = 2
@@ -39,8 +50,11 @@ class FailsafeConfig:
     free_air_land_s: float = 5.0  # with no ground: descend this long, then disarm
 
 
-def check_actuator_command(msg, system_id: int) -> str | None:
-    """Validate SET_ACTUATOR_CONTROL_TARGET (#139). Returns None if valid, else the reason."""
+def check_actuator_command(msg, system_id: int, group0: bool = False) -> str | None:
+    """Validate SET_ACTUATOR_CONTROL_TARGET (#139). Returns None if valid, else the reason.
+
+    Per-rotor (pass-through): controls 0-3 in [0, 1]. group0 (PX4 <= 1.13): controls 0-2 (roll, pitch,
+    yaw) in [-1, 1], control 3 (thrust) in [0, 1]. Controls 4-7 must be finite."""
     if msg.target_system != system_id or msg.target_component not in (0, 1):
         return "target"
     if msg.group_mlx != 0:
@@ -50,12 +64,47 @@ def check_actuator_command(msg, system_id: int) -> str | None:
         c = controls[i]
         if not math.isfinite(c):
             return "non_finite"
-        if c < 0.0 or c > 1.0:
+        if c > 1.0 or c < (-1.0 if group0 and i < 3 else 0.0):
             return "range"
     for i in range(4, 8):
         if not math.isfinite(controls[i]):
             return "non_finite"
     return None
+
+
+def check_attitude_target(msg, system_id: int, px4: bool) -> str | None:
+    """Validate SET_ATTITUDE_TARGET (#82). Returns None if valid, else the reason.
+
+    Every used field finite; q within 10 % of unit norm; thrust in [0, 1] (no reverse thrust). Refused
+    as 'unsupported': neither an attitude nor all three body rates; on ArduPilot a message without
+    thrust (IGNORE_THROTTLE), which ArduPilot Copter ignores."""
+    if msg.target_system != system_id or msg.target_component not in (0, 1):
+        return "target"
+    mask = msg.type_mask
+    values = [msg.thrust, msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate, *msg.q]
+    if mask & THRUST_BODY_SET:
+        values += list(msg.thrust_body)
+    if not all(math.isfinite(v) for v in values):
+        return "non_finite"
+    if not mask & IGNORE_ATTITUDE:
+        n2 = sum(v * v for v in msg.q)
+        if not 0.81 <= n2 <= 1.21:
+            return "range"
+    elif mask & (IGNORE_ROLL_RATE | IGNORE_PITCH_RATE | IGNORE_YAW_RATE):
+        return "unsupported"
+    if mask & IGNORE_THROTTLE and not px4:
+        return "unsupported"
+    thrust = -msg.thrust_body[2] if mask & THRUST_BODY_SET else msg.thrust
+    if not mask & IGNORE_THROTTLE and not 0.0 <= thrust <= 1.0:
+        return "range"
+    return None
+
+
+def _level(q) -> tuple[float, float, float, float]:
+    """Same yaw, zero roll and pitch."""
+    w, x, y, z = q
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return (math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw))
 
 
 class Autopilot:
@@ -69,8 +118,12 @@ class Autopilot:
         self.armed = False
         self.mode: Mode = personality.mode(personality.boot_mode)
         self.last_valid_cmd_t_s = -math.inf
-        self.offboard_cmd: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
         self.internal = HoldLandController(nominal)
+        self.input = InputStage(nominal, DEFAULTS[personality.name].scaled(control_authority(nominal)))
+        self.setpoint: Setpoint | None = None  # the latest offboard setpoint (None: none yet in this mode)
+        self.last_inner_rotors: tuple[float, float, float, float] | None = None  # the inner loops' last output
+        self.guided_timeouts = 0  # ArduPilot: GUID_TIMEOUT expiries (attitude target levelled)
+        self._levelled = False
         self.crash_reason: str | None = None
         self.failsafe_active = False
         self.failsafe_count = 0
@@ -142,6 +195,9 @@ class Autopilot:
         if mode.kind == EXTERNAL:
             self.last_valid_cmd_t_s = t_s
             self.failsafe_active = False
+            self.input.reset()
+            if not self.personality.px4_encoding:
+                self.setpoint = None  # ArduPilot GUIDED starts by holding position until a target arrives
         elif mode.kind == LAND:
             self._start_land(t_s, pos)
         elif mode.kind == RTL:
@@ -156,17 +212,84 @@ class Autopilot:
         self.internal.set_descend(pos, self.failsafe.descent_m_s)
 
     # --- per step ---------------------------------------------------------------------------
-    def accept_command(self, controls, t_s: float) -> None:
-        self.offboard_cmd = (controls[0], controls[1], controls[2], controls[3])
+    def accept_command(self, controls, t_s: float, group0: bool = False) -> None:
+        """A validated SET_ACTUATOR_CONTROL_TARGET: per-rotor commands, or PX4 group-0 controls."""
+        self.setpoint = Setpoint(GROUP0 if group0 else ROTORS, (controls[0], controls[1], controls[2], controls[3]))
         self.last_valid_cmd_t_s = t_s
 
+    def accept_attitude_target(self, m, t_s: float) -> None:
+        """A validated SET_ATTITUDE_TARGET, read as the personality reads it.
+
+        PX4: the attitude (+ body_yaw_rate as the yaw-rate feed-forward) when given, else the body rates;
+        thrust, or -thrust_body[2] with THRUST_BODY_SET; IGNORE_THROTTLE keeps the last thrust.
+        ArduPilot Copter (GUIDED angle control): the attitude with every given body rate as feed-forward,
+        else the body rates; the thrust field is thrust only with GUID_OPTIONS bit 3, otherwise a climb
+        rate: (thrust - 0.5) * 2 * WPNAV_SPEED_UP (above 0.5) or WPNAV_SPEED_DN (below)."""
+        mask = m.type_mask
+        px4 = self.personality.px4_encoding
+        if mask & IGNORE_THROTTLE:
+            thrust = self.setpoint.thrust if self.setpoint is not None else 0.0
+        else:
+            thrust = -m.thrust_body[2] if mask & THRUST_BODY_SET else m.thrust
+        climb = None
+        if not px4 and not int(self.params["GUID_OPTIONS"]) & GUID_OPTION_THRUST_IS_THRUST:
+            speed = self.params["WPNAV_SPEED_UP"] if thrust > 0.5 else self.params["WPNAV_SPEED_DN"]
+            climb = (thrust - 0.5) * 2.0 * speed * 0.01
+        rates = (0.0 if mask & IGNORE_ROLL_RATE else m.body_roll_rate,
+                 0.0 if mask & IGNORE_PITCH_RATE else m.body_pitch_rate,
+                 0.0 if mask & IGNORE_YAW_RATE else m.body_yaw_rate)
+        if mask & IGNORE_ATTITUDE:
+            self.setpoint = Setpoint(RATES, rates=rates, thrust=thrust, climb_m_s=climb)
+        else:
+            w, x, y, z = m.q
+            n = math.sqrt(w * w + x * x + y * y + z * z)
+            q = (w / n, x / n, y / n, z / n)
+            if px4:
+                self.setpoint = Setpoint(ATTITUDE, q=q, yaw_ff_ned=rates[2], thrust=thrust, climb_m_s=climb)
+            else:
+                self.setpoint = Setpoint(ATTITUDE, q=q, rates=rates, thrust=thrust, climb_m_s=climb)
+        self.last_valid_cmd_t_s = t_s
+        self._levelled = False
+
+    def inner_setpoint(self) -> Setpoint | None:
+        """The setpoint the inner loops fly now (armed, external mode, not per-rotor), else None."""
+        sp = self.setpoint
+        if self.armed and self.mode.kind == EXTERNAL and sp is not None and sp.uses_inner_loops:
+            return sp
+        return None
+
+    def inner_rotor_commands(self, sp, plant, dt_s: float) -> tuple[float, float, float, float] | None:
+        """Per physics step: the (possibly transport-delayed) setpoint through the inner loops and mixer.
+        Anything but a Setpoint (a per-rotor command still in flight, or nothing) keeps the rotors as they are."""
+        if not isinstance(sp, Setpoint) or not self.armed:
+            return None
+        self.last_inner_rotors = self.input.update(sp, plant.quat, plant.omega, plant.vel, dt_s)
+        return self.last_inner_rotors
+
     def rotor_commands(self, plant) -> tuple[float, float, float, float] | None:
-        """What the rotors get this step: None when disarmed (stopped)."""
+        """Once per control period, when no inner loop runs: None when disarmed (stopped), the per-rotor
+        setpoint in the external mode, else the autopilot's own hold/land controller."""
         if not self.armed:
             return None
         if self.mode.kind == EXTERNAL:
-            return self.offboard_cmd
+            sp = self.setpoint
+            if sp is not None:
+                return self.input.update(sp, plant.quat, plant.omega, plant.vel, 0.0)
+            if self.personality.px4_encoding:
+                return (0.0, 0.0, 0.0, 0.0)
         return self.internal.update(plant.pos, plant.vel, plant.quat, plant.omega)
+
+    def _guided_timeout(self, plant) -> None:
+        """ArduPilot Copter, GUIDED angle control with no new target for GUID_TIMEOUT: level the attitude
+        target (keeping its yaw), zero the body rates and hold the climb rate at zero; stay in GUIDED
+        (ArduCopter mode_guided.cpp, angle_control_run). GUID_TIMEOUT's documentation: "Guided mode
+        timeout after which vehicle will stop or return to level if no updates are received from caller"."""
+        sp = self.setpoint
+        q = sp.q if sp is not None and sp.kind == ATTITUDE else plant.quat
+        self.setpoint = Setpoint(ATTITUDE, q=_level(q), climb_m_s=0.0)
+        self._levelled = True
+        self.guided_timeouts += 1
+        self.say(SEVERITY_WARNING, "Guided: attitude target timed out, levelling")
 
     def update(self, t_s: float, plant) -> None:
         """Failsafe and crash supervision, once per control period."""
@@ -177,7 +300,13 @@ class Autopilot:
         if not self.armed:
             return
         kind = self.mode.kind
-        if kind == EXTERNAL and t_s - self.last_valid_cmd_t_s > self.failsafe.failsafe_timeout_s:
+        silent_s = t_s - self.last_valid_cmd_t_s
+        px4 = self.personality.px4_encoding
+        sp_kind = self.setpoint.kind if self.setpoint is not None else None
+        if kind == EXTERNAL and not px4 and sp_kind in (ATTITUDE, RATES) and not self._levelled \
+                and silent_s > self.params["GUID_TIMEOUT"]:
+            self._guided_timeout(plant)
+        elif kind == EXTERNAL and (px4 or sp_kind == ROTORS) and silent_s > self.failsafe.failsafe_timeout_s:
             self.failsafe_active = True
             self.failsafe_count += 1
             if plant.on_ground:

@@ -28,6 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="stop after this much sim time (s)")
     p.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4",
                    help="autopilot personality: heartbeat, modes, parameters, setpoint rules (default %(default)s)")
+    p.add_argument("--mixer", choices=("passthrough", "quad-plus"), default="passthrough",
+                   help="SET_ACTUATOR_CONTROL_TARGET group 0: per-rotor commands c_i in [0, 1] (passthrough, the "
+                        "rotors profile) or PX4 <= 1.13 roll/pitch/yaw/thrust through a quad + mixer (quad-plus)")
     p.add_argument("--system-id", type=int, default=1, help="MAVLink system id (default %(default)s)")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's random seed")
     p.add_argument("--control-rate", type=int, default=None, metavar="HZ",
@@ -93,6 +96,9 @@ def check_input(args: argparse.Namespace) -> None:
     check_positive(args.speed, "--speed", "(sim seconds per wall second)")
     check_positive(args.duration, "--duration", "s of sim time")
     check_seed(args.seed)
+    if args.mixer == "quad-plus" and args.autopilot != "px4":
+        raise InputError("--mixer quad-plus: offboard actuator controls are PX4's (<= 1.13); ArduPilot never "
+                         "accepted them (allowed: --autopilot px4, or --mixer passthrough)")
     check_link_url(args.link, "--link")
     for url in args.gcs:
         check_link_url(url, "--gcs")
@@ -135,6 +141,7 @@ def run(args: argparse.Namespace) -> int:
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
                          stream_rates_hz=_parse_rates(args.stream_rate), drop_p=args.drop, autopilot=args.autopilot,
+                         mixer=args.mixer,
                          signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None)
     server = SimServer(scenario, options)
 

@@ -41,7 +41,6 @@ MAV_MODE_FLAG_STABILIZE_ENABLED = 16
 CAP_MISSION_INT = 4
 CAP_COMMAND_INT = 8
 CAP_SET_ATTITUDE_TARGET = 64
-CAP_SET_ACTUATOR_TARGET = 1024
 CAP_MAVLINK2 = 8192
 CAP_PARAM_ENCODE_C_CAST = 131072
 
@@ -152,8 +151,8 @@ PERSONALITIES = {p.name: p for p in (PX4, ARDUPILOT)}
 
 def with_actuator_mixer(p: Personality) -> Personality:
     """PX4 as v1.13 with a quad "+" mixer: OFFBOARD also obeys group-0 actuator controls (roll, pitch,
-    yaw torque, thrust), so AUTOPILOT_VERSION says 1.13.3 (v1.14 removed offboard actuator control)."""
+    yaw torque, thrust), so AUTOPILOT_VERSION says 1.13.3 (v1.14 removed offboard actuator control; the
+    capability bit that once announced it, 1024, is reserved in today's common.xml, so none is set)."""
     from dataclasses import replace
 
-    return replace(p, flight_sw_version=firmware_version(1, 13, 3),
-                   capabilities=p.capabilities | CAP_SET_ACTUATOR_TARGET)
+    return replace(p, flight_sw_version=firmware_version(1, 13, 3))

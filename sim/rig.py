@@ -15,6 +15,7 @@ With both delays zero this is exactly the loop without a rig: command applied ov
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from typing import Any
 
 from rctfc.quat import Vec3
@@ -75,12 +76,18 @@ class Rig:
             self._act.reset()
             self.plant.command_rotors(None)
 
-    def advance(self, substeps: int, dt_s: float) -> None:
-        """substeps physics steps of dt_s, switching the rotor command where its delay ends."""
+    def advance(self, substeps: int, dt_s: float, inner: Callable[[Any, float], Any] | None = None) -> None:
+        """substeps physics steps of dt_s, switching the rotor command where its delay ends.
+
+        inner: the autopilot's inner loops (sim/input_stage.py). The command is then a setpoint; where
+        its delay ends, inner(setpoint, dt_s) gives the rotor commands for every physics step (None:
+        keep the rotors as they are)."""
         plant, c = self.plant, self._pending
         for _ in range(substeps):
             if c is not None:
                 applied = self._act.push(c)
+                if inner is not None:
+                    applied = inner(applied, dt_s)
                 if applied is not None:
                     plant.command_rotors(applied)
             plant.step(dt_s)

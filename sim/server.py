@@ -33,14 +33,15 @@ from sim.autopilot import (
     Autopilot,
     FailsafeConfig,
     check_actuator_command,
+    check_attitude_target,
 )
-from sim.personality import PERSONALITIES
+from sim.personality import PERSONALITIES, with_actuator_mixer
 from sim.services import as_int
 from sim.streams import DEFAULT_RATES_HZ, StreamSchedule
 
 GCS_DRAIN_POLLS = 50
-LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC", "PING", "SET_MODE",
-              "REQUEST_DATA_STREAM", "SET_MESSAGE_INTERVAL", *services.HANDLED}
+LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "SET_ATTITUDE_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC",
+              "PING", "SET_MODE", "REQUEST_DATA_STREAM", "SET_MESSAGE_INTERVAL", *services.HANDLED}
 MSG_SET_MODE = 11
 MSG_AUTOPILOT_VERSION = 148
 MSG_HOME_POSITION = 242
@@ -62,6 +63,7 @@ class SimOptions:
     signing_key: bytes | None = None  # MAVLink 2 signing on every output: unsigned input is dropped
     drop_p: float = 0.0  # fault injection on the controller link: datagram loss probability, each way
     autopilot: str = "px4"  # personality (sim/personality.py): px4 | ardupilot
+    mixer: str = "passthrough"  # SET_ACTUATOR_CONTROL_TARGET: per-rotor (passthrough) | PX4 group 0 (quad-plus)
 
 
 class Output:
@@ -84,7 +86,7 @@ class SimServer:
             scenario.nominal,
             FailsafeConfig(failsafe_timeout_s=scenario.failsafe_timeout_s),
             scenario.ground.enabled,
-            PERSONALITIES[options.autopilot],
+            self._personality(options),
         )
         self.period_us = round(1e6 / scenario.control_rate_hz)
         self.substeps = max(1, round(scenario.physics_rate_hz / scenario.control_rate_hz))
@@ -95,6 +97,7 @@ class SimServer:
         self.counters: dict[str, int] = {
             "steps": 0, "resends": 0, "stale_commands": 0, "late": 0, "free_run_steps": 0,
             "rejected_target": 0, "rejected_group": 0, "rejected_range": 0, "rejected_non_finite": 0,
+            "rejected_unsupported": 0,
             "rejected_source": 0, "forwarded": 0,
         }
         self.stop_requested = False
@@ -112,6 +115,11 @@ class SimServer:
         self._cmd_stamp_ms = -1  # stamp (ms) of the newest accepted command
         self._t0_wall = time.monotonic()
         self._report_state()
+
+    @staticmethod
+    def _personality(options: SimOptions):
+        p = PERSONALITIES[options.autopilot]
+        return with_actuator_mixer(p) if options.mixer == "quad-plus" else p
 
     # --- time ---------------------------------------------------------------------------------
     @property
@@ -193,9 +201,16 @@ class SimServer:
             self._poll(remaining)
 
     def _advance(self) -> None:
-        rotors = self.autopilot.rotor_commands(self.plant)
-        self.rig.command(rotors)
-        self.rig.advance(self.substeps, self.dt_phys_s)
+        ap = self.autopilot
+        if (sp := ap.inner_setpoint()) is not None:
+            # the setpoint travels through the transport delay; the autopilot's loops run every physics step
+            self.rig.command(sp)
+            self.rig.advance(self.substeps, self.dt_phys_s, lambda s, dt: ap.inner_rotor_commands(s, self.plant, dt))
+            rotors = ap.last_inner_rotors
+        else:
+            rotors = ap.rotor_commands(self.plant)
+            self.rig.command(rotors)
+            self.rig.advance(self.substeps, self.dt_phys_s)
         self.tick += 1
         self.counters["steps"] += 1
         self.stream_clock_s += self.period_us * 1e-6
@@ -240,8 +255,8 @@ class SimServer:
 
     def _handle(self, out: Output, m) -> bool:
         mtype = m.get_type()
-        if mtype == "SET_ACTUATOR_CONTROL_TARGET":
-            return self._on_actuator(out, m)
+        if mtype in ("SET_ACTUATOR_CONTROL_TARGET", "SET_ATTITUDE_TARGET"):
+            return self._on_setpoint(out, m)
         if not out.peer_seen:
             out.peer_seen = True
             out.link.send(telemetry.heartbeat(out.link.mav, self.autopilot))
@@ -266,22 +281,33 @@ class SimServer:
             self.counters["forwarded"] += 1
         return False
 
-    def _on_actuator(self, out: Output, m) -> bool:
+    def _on_setpoint(self, out: Output, m) -> bool:
+        """An offboard setpoint: validated, matched to the tick in lockstep, handed to the input stages.
+        True if it is the current tick's command."""
         if not out.is_controller:
             self.counters["rejected_source"] += 1
             return False
-        reason = check_actuator_command(m, self.options.system_id)
+        ap = self.autopilot
+        attitude = m.get_type() == "SET_ATTITUDE_TARGET"
+        group0 = self.options.mixer == "quad-plus"
+        if attitude:
+            reason = check_attitude_target(m, self.options.system_id, ap.personality.px4_encoding)
+        else:
+            reason = check_actuator_command(m, self.options.system_id, group0)
         if reason is not None:
             self.counters["rejected_" + reason] += 1
             return False
-        if self.options.lockstep and not self._free_running_now():
-            if not self._matches_tick(m.time_usec):
-                self.counters["stale_commands"] += 1
-                return False
-        self.autopilot.accept_command(m.controls, self.t_s)
+        # the state's stamp echoed: time_boot_ms (ms) in SET_ATTITUDE_TARGET, time_usec in #139
+        for_tick = m.time_boot_ms == self.t_us // 1000 if attitude else self._matches_tick(m.time_usec)
+        if self.options.lockstep and not self._free_running_now() and not for_tick:
+            self.counters["stale_commands"] += 1
+            return False
+        if attitude:
+            ap.accept_attitude_target(m, self.t_s)
+        else:
+            ap.accept_command(m.controls, self.t_s, group0)
         self._last_valid_wall = time.monotonic()
-        t_ms = self.t_us // 1000
-        self._cmd_stamp_ms = t_ms if self._matches_tick(m.time_usec) else -1
+        self._cmd_stamp_ms = self.t_us // 1000 if for_tick else -1
         return True
 
     def _expects_commands(self) -> bool:
@@ -390,6 +416,8 @@ class SimServer:
             "armed": self.autopilot.armed,
             "mode": self.autopilot.mode_name,
             "autopilot": self.options.autopilot,
+            "mixer": self.options.mixer,
+            "guided_timeouts": self.autopilot.guided_timeouts,
             "crash": self.autopilot.crash_reason,
             "failsafes": self.autopilot.failsafe_count,
             "counters": {**self.counters, "bad_data": sum(o.link.bad_data for o in self.outputs),
