@@ -176,7 +176,7 @@ def test_px4_group0_actuator_controls_go_through_the_quad_plus_mixer(sim_factory
 
 
 def test_quad_plus_mixer_is_refused_for_ardupilot():
-    cmd = [sys.executable, "-m", "sim", "--autopilot", "ardupilot", "--mixer", "quad-plus", "--duration", "0"]
+    cmd = [sys.executable, "-m", "sim", "--autopilot", "ardupilot", "--mixer", "quad-plus", "--duration", "1"]
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert "--mixer quad-plus" in r.stderr and "ArduPilot" in r.stderr and "rctfc sim:" not in r.stdout
