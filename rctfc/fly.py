@@ -53,6 +53,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="verdict: fail (exit 1) if the RMS position error norm exceeds M metres")
     p.add_argument("--no-color", action="store_true", help="plain progress lines (also NO_COLOR or no TTY)")
     p.add_argument("--dash", action="store_true", help="show the live telemetry dashboard during the flight")
+    p.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4",
+                   help="personality of the simulator rctfc fly starts (default %(default)s)")
     add_controller_arguments(p)
 
 
@@ -65,6 +67,7 @@ def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[
         cmd += ["--seed", str(args.seed)]
     if args.control_rate is not None:  # the simulator steps at the controller's rate
         cmd += ["--control-rate", str(int(args.control_rate))]
+    cmd += ["--autopilot", args.autopilot]
     for u in gcs_urls:
         cmd += ["--gcs", u]
     if args.signing_key is not None:
@@ -180,6 +183,8 @@ def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
     check_seed(args.seed)
     if args.connect is not None:
         check_link_url(args.connect, "--connect")
+    elif args.dry_run:
+        raise InputError("--dry-run: only with --connect URL (a vehicle rctfc did not start)")
     if args.signing_key is not None:
         parse_signing_key(args.signing_key)
     mission, scenario, _, _, _ = build(args)  # mission, scenario, --duration, --control-rate, --set, --no-rct
@@ -207,9 +212,14 @@ def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, t
         cmd += ["--control-rate", str(args.control_rate)]
     if args.metrics_from is not None:
         cmd += ["--metrics-from", str(args.metrics_from)]
-    cmd += ["--output", args.output]
-    if args.hover_throttle is not None:
-        cmd += ["--hover-throttle", str(args.hover_throttle)]
+    cmd += ["--output", args.output, "--prestream", str(args.prestream)]
+    if args.connect is None or args.arm:  # a vehicle we did not start is armed only with --arm
+        cmd.append("--arm")
+    if args.dry_run:
+        cmd.append("--dry-run")
+    for flag in ("hover_throttle", "clock", "fence_radius", "fence_height", "tilt_limit"):
+        if getattr(args, flag) is not None:
+            cmd += ["--" + flag.replace("_", "-"), str(getattr(args, flag))]
     if args.duration is not None:
         cmd += ["--duration", str(args.duration)]
     if args.signing_key is not None:

@@ -15,7 +15,7 @@ DURATION_S = "12"
 def fly(sim_factory, tmp_path, *control_args: str) -> dict:
     sim = sim_factory("--scenario", "paper")
     log = tmp_path / "log"
-    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--connect", sim.connect_url,
+    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
                          "mission/paper_sine.yaml", "--scenario", "paper", "--duration", DURATION_S,
                         "--metrics-from", "5", "--log-dir", str(log), *control_args],
                        cwd=ROOT, capture_output=True, text=True, timeout=180)
@@ -41,7 +41,7 @@ def test_baselines_fly_the_same_mission_in_the_same_harness(sim_factory, tmp_pat
 
 
 def start_control(sim, tmp_path, *args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--connect", sim.connect_url,
+    return subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
                              "mission/hover.yaml", "--log-dir", str(tmp_path / "log"), "--progress", *args],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
@@ -105,7 +105,7 @@ def test_lockstep_survives_packet_loss_with_a_bit_identical_flight(sim_factory, 
         report = tmp_path / f"sim-{drop}.json"
         sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report))
         log = tmp_path / f"log-{drop}"
-        r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--connect", sim.connect_url,
+        r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
                             "mission/paper_sine.yaml", "--duration", "3", "--log-dir", str(log)],
                            cwd=ROOT, capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stdout + r.stderr

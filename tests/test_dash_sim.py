@@ -28,7 +28,7 @@ def test_dashboard_shows_state_setpoints_rotors_and_a_clean_vehicle_link(sim_fac
     dash = threading.Thread(target=lambda: result.setdefault("model", collect(f"udpin:127.0.0.1:{port}", 6.0)))
     dash.start()
     sim = sim_factory("--realtime", "--gcs", f"udpout:127.0.0.1:{port}")
-    ctl = subprocess.run([sys.executable, "-m", "rctfc", "control", "--connect", sim.connect_url,
+    ctl = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
                           "mission/hover.yaml", "--duration", "4", "--log-dir", str(tmp_path)], cwd=ROOT,
                          capture_output=True, text=True, timeout=60)
     assert ctl.returncode == 0, ctl.stderr

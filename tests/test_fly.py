@@ -118,7 +118,8 @@ def test_fly_every_shipped_mission_short_variant(tmp_path, mission):
 
 def test_fly_connect_uses_a_running_simulator(sim_factory, tmp_path):
     sim = sim_factory()
-    r = rctfc("fly", "mission/hover.yaml", "--connect", sim.connect_url, "--duration", "2", "--log-dir", str(tmp_path))
+    r = rctfc("fly", "mission/hover.yaml", "--connect", sim.connect_url, "--arm", "--duration", "2", "--log-dir",
+              str(tmp_path))
     assert r.returncode == 0, r.stdout + r.stderr
     info = json.loads((only_folder(tmp_path) / "run.json").read_text())
     assert info["connect"] == sim.connect_url and info["simulator"] is None

@@ -24,7 +24,7 @@ def test_signing_key_forms():
 def test_signed_controller_flies_a_signed_vehicle(sim_factory, tmp_path):
     report = tmp_path / "sim.json"
     sim = sim_factory("--signing-key", KEY, "--report", str(report))
-    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--connect", sim.connect_url,
+    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
                         "mission/hover.yaml", "--duration", "2", "--signing-key", KEY,
                         "--log-dir", str(tmp_path / "log")],
                        cwd=ROOT, capture_output=True, text=True, timeout=60)

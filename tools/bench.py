@@ -116,7 +116,7 @@ def lockstep_rct(duration_s: float) -> tuple[float, float]:
     try:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "rctfc", "control", "--connect", url,
+            subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", url,
                             "mission/paper_sine.yaml", "--scenario", "paper", "--duration", str(duration_s),
                             "--log-dir", tmp], cwd=ROOT, check=True, capture_output=True, env=ENV)
             wall = time.perf_counter() - t0

@@ -165,7 +165,7 @@ def _lockstep_once(scenario: Path, controller: str, duration_s: float, tmp: Path
         marks: list[tuple[float, float]] = []  # (wall s, mission s)
         with open(log / "stderr.txt", "w") as err:
             t0 = time.perf_counter()
-            ctl = subprocess.Popen([py, "-m", "rctfc", "control", "--connect", m.group(1),
+            ctl = subprocess.Popen([py, "-m", "rctfc", "control", "--arm", "--connect", m.group(1),
                                     "mission/paper_sine.yaml", "--scenario", str(scenario), "--controller", controller,
                                     "--duration", str(duration_s), "--log-dir", str(log), "--progress",
                                     "--metrics-from", str(metrics_from(duration_s))],

@@ -16,7 +16,7 @@ from rctfc.cliargs import (
 )
 from rctfc.errors import EXIT_INTERRUPTED, InputError, RctfcError
 from rctfc.link import parse_signing_key
-from rctfc.node.output import PROFILES, rct_stages
+from rctfc.node.output import FIXED_CLOCK_DEFAULTS, PROFILES, rct_stages
 
 CONTROLLERS = ("rct", "pid", "se3")
 
@@ -45,6 +45,32 @@ def add_controller_arguments(p: argparse.ArgumentParser) -> None:
                         "the vehicle's MPC_THR_HOVER or MOT_THST_HOVER)")
     p.add_argument("--metrics-from", type=float, default=None,
                    help="tracking metrics from this mission time on, s (default: the mission's, else 0)")
+    add_vehicle_arguments(p)
+
+
+def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
+    """Clock and safety options for a vehicle that is not ours (issue 11; node/fixed_loop.py)."""
+    p.add_argument("--clock", choices=("lockstep", "fixed"), default=None,
+                   help="lockstep: one cycle per paired state (the bundled simulator); fixed: the control law's own "
+                        "fixed-rate clock on asynchronous telemetry (real autopilots, --telemetry realistic). "
+                        "Default: lockstep for --output rotors, else fixed")
+    p.add_argument("--arm", action="store_true",
+                   help="arm the vehicle (without it rctfc waits, setpoints streaming, for the pilot to arm; "
+                        "rctfc fly arms the simulator it starts itself)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="listen only: show the vehicle, its parameters and stream rates, the checks and what would "
+                        "be sent, and send nothing (needs a link the vehicle speaks on first, e.g. udpin:)")
+    p.add_argument("--fence-radius", type=float, default=None, metavar="M",
+                   help="geofence: horizontal distance from the start, m (default: the mission's reach + 3 m); "
+                        "a breach switches to LAND (fixed clock)")
+    p.add_argument("--fence-height", type=float, default=None, metavar="M",
+                   help="geofence: height above the start, m (default: the mission's + 3 m)")
+    p.add_argument("--tilt-limit", type=float, default=None, metavar="DEG",
+                   help="tilt limit, deg (default: the mission's limits.max_tilt + 15, at most 80); a breach "
+                        "switches to LAND (fixed clock)")
+    p.add_argument("--prestream", type=float, default=1.0, metavar="S",
+                   help="stream setpoints this long before asking for OFFBOARD/GUIDED (fixed clock; default "
+                        "%(default)s s)")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -95,10 +121,18 @@ def build(args: argparse.Namespace):
     if args.duration is not None and args.duration <= 0:
         raise InputError(f"--duration: must be > 0 s, got {args.duration:g}")
     scenario = load_scenario(args.scenario or mission.scenario or "nominal")
-    rate = args.control_rate if args.control_rate is not None else scenario.control_rate_hz
+    clock = clock_of(args)
+    fixed_rate, fixed_options = FIXED_CLOCK_DEFAULTS[args.output]
+    if args.control_rate is not None:
+        rate = args.control_rate
+    else:
+        rate = fixed_rate if clock == "fixed" else scenario.control_rate_hz
     if rate <= 0:
         raise InputError(f"--control-rate: must be > 0 Hz, got {rate:g}")
     options = parse_options(args.set, args.no_rct)
+    if clock == "fixed" and args.controller == "rct":
+        for k, v in fixed_options.items():  # gains stable for the profile's default rate; --set wins
+            options.setdefault(k, v)
     if args.no_rct and args.controller != "rct":
         raise InputError(f"--no-rct: only applies to --controller rct, not {args.controller}")
     if args.controller == "rct":
@@ -112,9 +146,36 @@ def build(args: argparse.Namespace):
     info = {
         "mission": str(mission.source), "mission_name": mission.name, "scenario_nominal": scenario.name,
         "controller": args.controller, "controller_options": {k: str(v) for k, v in options.items()},
-        "rate_hz": rate, "metrics_from_s": metrics_from, "output": args.output,
+        "rate_hz": rate, "metrics_from_s": metrics_from, "output": args.output, "control_clock": clock,
     }
     return mission, scenario, controller, metrics_from, info
+
+
+def clock_of(args: argparse.Namespace) -> str:
+    return args.clock or ("lockstep" if args.output == "rotors" else "fixed")
+
+
+def safety_limits(args: argparse.Namespace, mission):
+    """Geofence and tilt limit from the flags, else from the mission (node/safety.py)."""
+    import math
+
+    from rctfc.node.fixed_loop import fence_from_trajectory
+    from rctfc.node.safety import Limits
+
+    for name in ("fence_radius", "fence_height", "tilt_limit"):
+        v = getattr(args, name)
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise InputError(f"--{name.replace('_', '-')}: must be a number > 0, got {v:g}")
+    if args.tilt_limit is not None and args.tilt_limit >= 90:
+        raise InputError(f"--tilt-limit: must be < 90 deg, got {args.tilt_limit:g}")
+    radius, height = (args.fence_radius, args.fence_height)
+    if radius is None or height is None:
+        r, h = fence_from_trajectory(mission.trajectory)
+        radius, height = radius or r, height or h
+    tilt = args.tilt_limit
+    tilt_rad = math.radians(tilt) if tilt is not None else min(mission.limits.max_tilt_rad + math.radians(15),
+                                                                math.radians(80))
+    return Limits(radius, height, tilt_rad)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -135,7 +196,18 @@ def run(args: argparse.Namespace) -> int:
                      signing_key=key, log_dir=log_dir, run_info={**info, "link": args.connect},
                      progress=_print_progress if args.progress else None, rate_hz=info["rate_hz"])
     setup = OutputSetup(args.output, scenario.nominal, args.hover_throttle)
-    return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration, setup=setup)
+    if not 0 <= args.prestream <= 30:
+        raise InputError(f"--prestream: must be within 0..30 s, got {args.prestream:g}")
+    fixed = None
+    if info["control_clock"] == "fixed":
+        fixed = {"rate_hz": info["rate_hz"], "mass_kg": scenario.nominal.mass_kg, "g_m_s2": scenario.nominal.g_m_s2,
+                 "prestream_s": args.prestream, "limits": safety_limits(args, mission)}
+    if args.dry_run:
+        from rctfc.node.dry_run import dry_run
+
+        return dry_run(cfg, setup, mission, fixed, args.arm, args.duration)
+    return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration, setup=setup, arm=args.arm,
+                    fixed=fixed)
 
 
 def controller_label(args: argparse.Namespace) -> str:
@@ -176,7 +248,7 @@ class OutputSetup:
 
 
 def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet: bool = False,
-             setup: OutputSetup | None = None) -> int:
+             setup: OutputSetup | None = None, arm: bool = True, fixed: dict | None = None) -> int:
     """Connect, arm, fly, leave safe. Returns the exit code (0 flown, 3 no link, 4 failsafe, 130 interrupted)."""
     from rctfc.node.offboard import OffboardNode
 
@@ -189,12 +261,20 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
     # Explicitly: a parent that started us in the background may have left SIGINT ignored.
     old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     code, outcome = 0, "flown"
+    loop = None
     try:
         node.connect()
         if setup is not None:
             setup.apply(node)
-        node.arm_and_offboard()
-        node.run()
+        if fixed is None:
+            node.arm_and_offboard(arm)
+            node.run()
+        else:
+            from rctfc.node.fixed_loop import FixedRateLoop
+
+            loop = FixedRateLoop(node, arm=arm, quiet=quiet, **fixed)
+            loop.request_streams()
+            loop.run()
     except KeyboardInterrupt:
         code, outcome = EXIT_INTERRUPTED, "interrupted"
     except RctfcError as e:
@@ -203,6 +283,8 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
     finally:
         signal.signal(signal.SIGTERM, old)
         signal.signal(signal.SIGINT, old_int)
+        if loop is not None:
+            node.extra_summary["clock"] = loop.summary()
         summary = node.finish(outcome)
     if not quiet:
         from rctfc.node.flightlog import format_tracking

@@ -83,6 +83,11 @@ class OffboardNode:
         self.cycles = 0
         self.resent = 0
         self.outcome = "not started"
+        self.extra_summary: dict = {}  # e.g. the fixed clock's figures (node/fixed_loop.py)
+        self._cached = None  # the last setpoint message (re-sent on a re-sent state, or to hold)
+        self._sp_period_ms = 1000.0 / cfg.setpoint_rate_hz
+        self._next_sp_ms = 0.0
+        self._next_progress_s = 0.0
 
     # --- connection ------------------------------------------------------------------------------
     def connect(self) -> None:
@@ -121,8 +126,13 @@ class OffboardNode:
                         return m.result
         raise LinkError(f"no COMMAND_ACK for command {cmd} from system {self.target_system}")
 
-    def arm_and_offboard(self) -> None:
-        result = self.command(400, 1.0)
+    def arm_and_offboard(self, arm: bool = True) -> None:
+        """Arm (only if `arm`; otherwise wait for the pilot to arm), then ask for the offboard mode."""
+        if not arm:
+            self.wait_armed()
+            result = 0
+        else:
+            result = self.command(400, 1.0)
         if result != 0:
             raise FlightError(f"arming refused (MAV_RESULT {result}); see the vehicle's STATUSTEXT: "
                               + "; ".join(self.events[-2:]))
@@ -130,6 +140,18 @@ class OffboardNode:
         if result != 0:
             raise FlightError(f"{self.modes.offboard_name} mode refused (MAV_RESULT {result})")
         self.armed, self.mode = True, self.modes.offboard
+
+    def wait_armed(self) -> None:
+        """Wait (Ctrl-C to stop) until the vehicle's HEARTBEAT says armed: rctfc arms only with --arm."""
+        print("rctfc control: waiting for the pilot to arm the vehicle (rctfc arms only with --arm)",
+              file=sys.stderr, flush=True)
+        next_hb = 0.0
+        while not self.armed:
+            if time.monotonic() >= next_hb:
+                self._heartbeat()
+                next_hb = time.monotonic() + 1.0
+            for m in self.link.recv(0.1):
+                self._on_other(m)
 
     # --- the control loop --------------------------------------------------------------------------
     def run(self) -> None:
@@ -192,16 +214,23 @@ class OffboardNode:
         t_rel = self.t_rel_s = t_s - self.t_start_s
         if t_rel > self.duration_s:
             return True
-        ref = self.trajectory.sample(t_rel)
         state = VehicleState(t_s, (m.x, m.y, m.z), (m.vx, m.vy, m.vz), (att.q1, att.q2, att.q3, att.q4),
                              (att.rollspeed, att.pitchspeed, att.yawspeed))
+        self._cycle(t_ms, t_rel, state)
+        return False
+
+    def _cycle(self, t_ms: int, t_rel: float, state: VehicleState):
+        """One control cycle for the state at mission time t_rel (vehicle stamp t_ms): command, logs.
+        Shared by the lockstep path and the fixed-rate clock (node/fixed_loop.py). Returns the output."""
+        ref = self.trajectory.sample(t_rel)
         output = self.output
         out = output.update(state, ref)
         c = out.rotor_cmd
         mav = self.link.mav
         self._cached = output.encode(mav, self.target_system, t_ms)
         rp = ref.pos
-        err = (m.x - rp[0], m.y - rp[1], m.z - rp[2])
+        pos, vel = state.pos_ned_m, state.vel_ned_m_s
+        err = (pos[0] - rp[0], pos[1] - rp[1], pos[2] - rp[2])
         if t_ms >= self._next_sp_ms:  # the reference for ground stations, at setpoint_rate_hz
             self._next_sp_ms = t_ms + self._sp_period_ms
             rv, ra = ref.vel, ref.acc
@@ -216,9 +245,9 @@ class OffboardNode:
         self.cycles += 1
         self.stats.add(t_rel, err, out.saturated)
         if self.log is not None:
-            self.log.row((t_rel, *rp, *ref.vel, m.x, m.y, m.z, m.vx, m.vy, m.vz, *state.quat,
+            self.log.row((t_rel, *rp, *ref.vel, *pos, *vel, *state.quat,
                           *state.omega_frd_rad_s, *out.quat_ref, *err, out.thrust_n, *c, int(out.saturated)))
-        return False
+        return out
 
     def _check_period(self, period_ms: int) -> None:
         expected_ms = 1000.0 / self.cfg.rate_hz
@@ -277,4 +306,5 @@ class OffboardNode:
             "failsafes": self.failsafes,
             "crash": self.crash,
             "events": self.events[-20:],
+            **self.extra_summary,
         }

@@ -59,6 +59,9 @@ class RotorsOutput:
         self.controller = controller
         self.controls: tuple[float, ...] = (0.0,) * 8
 
+    def reset(self) -> None:
+        self.controller.reset()
+
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
         out = self.controller.update(state, ref)
         self.controls = (*self._controls(out.rotor_cmd), 0.0, 0.0, 0.0, 0.0)
@@ -91,6 +94,9 @@ class AttitudeOutput:
         self.target = target
         self.mask = 0 if send_rates else MASK_BODY_RATES_IGNORE
         self.sp: Setpoint | None = None
+
+    def reset(self) -> None:
+        self.target.reset()
 
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
         self.sp = self.target.update(state, ref)

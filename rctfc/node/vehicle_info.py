@@ -68,7 +68,7 @@ def read_params(node, names: list[str], timeout_s: float = 1.5, retries: int = 2
                     pid = m.param_id.rstrip("\x00")
                     if pid in names:
                         got[pid] = float(m.param_value)
-                node.observe(m)
+                node._on_other(m)
     return got
 
 

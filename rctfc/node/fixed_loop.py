@@ -1,0 +1,300 @@
+"""The controller on a vehicle's own asynchronous telemetry: the fixed-rate clock path (issue 11).
+
+Sequence (the lockstep path in offboard.py stays for the bundled simulator's paired state):
+1. ask for the streams the profile needs with MAV_CMD_SET_MESSAGE_INTERVAL (ATTITUDE_QUATERNION at the
+   control rate, LOCAL_POSITION_NED at min(rate, 50 Hz)) and start TIMESYNC (clock.py);
+2. pre-stream: run the control law at its fixed rate on the newest samples and stream setpoints that
+   hold the mission's first point, for `prestream_s` (PX4 takes OFFBOARD only after setpoints have
+   streamed faster than 2 Hz; ArduPilot GUIDED wants them as well). Meanwhile the preflight checks:
+   a position estimate arrives, the measured stream rates reach `min_rate_fraction` of the request
+   (else refuse, exit 2; below 80 % a warning);
+3. arm only with `--arm`; otherwise wait, setpoints streaming, until the pilot arms (HEARTBEAT);
+4. request OFFBOARD (PX4) or GUIDED (ArduPilot) without stopping the stream; when the vehicle is
+   armed in that mode, the controller starts fresh and the mission clock starts;
+5. fly at the fixed rate; a geofence or tilt breach (safety.py) switches to the land mode and ends
+   the flight (exit 4); leaving the mode, disarming, failsafe or lost telemetry end it too.
+Commands in the loop are sent without blocking (the COMMAND_ACK is awaited between cycles), so the
+setpoint stream never pauses. The node's finish() hands the vehicle over (LAND, or disarm on the ground).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from rctfc.errors import FlightError, LinkError
+from rctfc.node.clock import ControlClock, Propagator, VehicleClock
+from rctfc.node.safety import Limits, SafetyMonitor
+from rctfc.node.vehicle_info import PreflightError
+
+MSG_ATTITUDE_QUATERNION = 31
+MSG_LOCAL_POSITION_NED = 32
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MAV_CMD_ARM = 400
+MAV_CMD_DO_SET_MODE = 176
+POSITION_RATE_MAX_HZ = 50.0
+WARN_RATE_FRACTION = 0.8
+COMMAND_RETRY_S = 0.5
+
+
+def requested_rates(rate_hz: float) -> dict[int, float]:
+    """Stream rates (Hz) the fixed clock asks for at a control rate."""
+    return {MSG_ATTITUDE_QUATERNION: rate_hz, MSG_LOCAL_POSITION_NED: min(rate_hz, POSITION_RATE_MAX_HZ)}
+
+
+class _Command:
+    """A COMMAND_LONG in flight: re-sent every COMMAND_RETRY_S until its COMMAND_ACK."""
+
+    def __init__(self, cmd: int, params: tuple[float, ...], retries: int = 4) -> None:
+        self.cmd, self.params, self.retries = cmd, params, retries
+        self.sent = 0
+        self.next_s = 0.0
+        self.result: int | None = None
+
+
+class FixedRateLoop:
+    def __init__(self, node, rate_hz: float, mass_kg: float, *, arm: bool = False, prestream_s: float = 1.0,
+                 min_rate_fraction: float = 0.5, limits: Limits | None = None, g_m_s2: float = 9.81,
+                 quiet: bool = False) -> None:
+        self.node = node
+        self.rate_hz = rate_hz
+        self.clock = ControlClock(rate_hz)
+        self.vclock = VehicleClock()
+        self.prop = Propagator(mass_kg, g_m_s2)
+        self.arm = arm
+        self.prestream_s = prestream_s
+        self.min_rate_fraction = min_rate_fraction
+        self.safety = SafetyMonitor(limits or Limits())
+        self.quiet = quiet
+        self.requested = requested_rates(rate_hz)
+        self.counts = {MSG_ATTITUDE_QUATERNION: 0, MSG_LOCAL_POSITION_NED: 0}
+        self.phase = "prestream"
+        self.stale_cycles = 0
+        self.prestream_setpoints = 0
+        self._cmd: _Command | None = None
+        self._ts1_sent: set[int] = set()
+
+    # ------------------------------------------------------------------------------ helpers
+    def _say(self, text: str, warn: bool = False) -> None:
+        self.node.events.append(text)
+        if not self.quiet or warn:
+            print(f"rctfc control: {'warning: ' if warn else ''}{text}", file=sys.stderr, flush=True)
+
+    def request_streams(self) -> None:
+        """SET_MESSAGE_INTERVAL for the streams the clock needs (blocking, before any setpoint)."""
+        for msg_id, hz in self.requested.items():
+            result = self.node.command(MAV_CMD_SET_MESSAGE_INTERVAL, float(msg_id), 1e6 / hz)
+            if result != 0:
+                self._say(f"SET_MESSAGE_INTERVAL {msg_id} at {hz:g} Hz refused (MAV_RESULT {result})", warn=True)
+
+    def _send_timesync(self, now_ns: int) -> None:
+        self._ts1_sent.add(now_ns)
+        if len(self._ts1_sent) > 16:
+            self._ts1_sent.discard(min(self._ts1_sent))
+        self.node.link.send(self.node.link.mav.timesync_encode(0, now_ns))
+
+    def _start_command(self, cmd: int, *params: float) -> None:
+        self._cmd = _Command(cmd, params + (0.0,) * (7 - len(params)))
+
+    def _pump_command(self, now: float) -> None:
+        c = self._cmd
+        if c is None or c.result is not None or now < c.next_s:
+            return
+        if c.sent > c.retries:
+            raise LinkError(f"no COMMAND_ACK for command {c.cmd} from system {self.node.target_system}")
+        node = self.node
+        node.link.send(node.link.mav.command_long_encode(node.target_system, 1, c.cmd, c.sent, *c.params))
+        c.sent += 1
+        c.next_s = now + COMMAND_RETRY_S
+
+    # ------------------------------------------------------------------------------ messages
+    def _on_message(self, m, now: float) -> None:
+        mid = m.id
+        if mid == MSG_ATTITUDE_QUATERNION:
+            t = m.time_boot_ms * 1e-3
+            self.vclock.on_stamp(t, now)
+            self.prop.on_attitude(t, (m.q1, m.q2, m.q3, m.q4), (m.rollspeed, m.pitchspeed, m.yawspeed))
+            self.counts[mid] += 1
+        elif mid == MSG_LOCAL_POSITION_NED:
+            t = m.time_boot_ms * 1e-3
+            self.vclock.on_stamp(t, now)
+            self.prop.on_position(t, (m.x, m.y, m.z), (m.vx, m.vy, m.vz))
+            self.counts[mid] += 1
+        elif m.get_type() == "TIMESYNC":
+            if m.tc1 != 0 and m.ts1 in self._ts1_sent:
+                self._ts1_sent.discard(m.ts1)
+                self.vclock.on_timesync(m.tc1, m.ts1, time.monotonic_ns())
+        elif m.get_type() == "COMMAND_ACK":
+            c = self._cmd
+            if c is not None and m.command == c.cmd and c.result is None:
+                c.result = m.result
+        else:
+            self.node._on_other(m)
+
+    # ------------------------------------------------------------------------------ checks
+    def measured_rates(self, window_s: float) -> dict[int, float]:
+        return {k: n / window_s for k, n in self.counts.items()}
+
+    def preflight(self, window_s: float) -> None:
+        """Refuse (PreflightError) without a position estimate or with streams too slow; warn below 80 %."""
+        rates = self.measured_rates(window_s)
+        self.node.info.rates_hz.update({"ATTITUDE_QUATERNION": rates[MSG_ATTITUDE_QUATERNION],
+                                        "LOCAL_POSITION_NED": rates[MSG_LOCAL_POSITION_NED]})
+        if self.counts[MSG_LOCAL_POSITION_NED] == 0:
+            raise PreflightError(f"no position estimate: no LOCAL_POSITION_NED in {window_s:.1f} s (the vehicle "
+                                 "needs a local position: EKF origin, GPS or external vision)")
+        if self.counts[MSG_ATTITUDE_QUATERNION] == 0:
+            raise PreflightError(f"no attitude: no ATTITUDE_QUATERNION in {window_s:.1f} s")
+        names = {MSG_ATTITUDE_QUATERNION: "ATTITUDE_QUATERNION", MSG_LOCAL_POSITION_NED: "LOCAL_POSITION_NED"}
+        for k, want in self.requested.items():
+            got = rates[k]
+            if got < self.min_rate_fraction * want:
+                raise PreflightError(f"streams too slow: {names[k]} at {got:.1f} Hz, the {self.rate_hz:g} Hz control "
+                                     f"clock needs >= {self.min_rate_fraction * want:.0f} Hz (asked {want:g} Hz; "
+                                     "raise it on the autopilot, e.g. MAVLink stream rates, or lower --rate)")
+            if got < WARN_RATE_FRACTION * want:
+                self._say(f"{names[k]} at {got:.1f} Hz, asked {want:g} Hz", warn=True)
+
+    # ------------------------------------------------------------------------------ the loop
+    def run(self) -> None:
+        node = self.node
+        cfg = node.cfg
+        link = node.link
+        spin_s = min(cfg.spin_s, 0.2 / self.rate_hz)
+        t0 = time.monotonic()
+        next_hb = next_ts = t0
+        last_state = t0
+        stale_reported = False
+        ref0 = node.trajectory.sample(0.0)
+        while True:
+            now = time.monotonic()
+            for m in link.recv(min(0.05, self.clock.wait_s(now)), spin_s):
+                self._on_message(m, time.monotonic())
+            now = time.monotonic()
+            if now >= next_hb:
+                node._heartbeat()
+                next_hb = now + 1.0
+            if now >= next_ts:
+                self._send_timesync(time.monotonic_ns())
+                next_ts = now + (0.2 if self.vclock.samples < 5 else 1.0)
+            self._pump_command(now)
+            self._step_phase(now, t0)
+            if not self.clock.due(now):
+                continue
+            t_v = self.vclock.to_vehicle_s(now)
+            state = self.prop.state_at(t_v) if t_v is not None else None
+            if state is None:
+                self.stale_cycles += 1
+                if now - last_state > cfg.stale_s and not stale_reported:
+                    stale_reported = True
+                    self._say(f"stale telemetry at t={node.t_rel_s:.3f} s: holding the last setpoint")
+                if now - last_state > cfg.lost_s:
+                    raise LinkError(f"telemetry lost for {cfg.lost_s:g} s at t={node.t_rel_s:.3f} s")
+                if node._cached is not None:
+                    link.send(node._cached)  # hold: keep the stream alive
+                continue
+            last_state, stale_reported = now, False
+            t_ms = int(t_v * 1000.0)
+            if self.phase != "mission":
+                out = node.output.update(state, ref0)
+                node._cached = node.output.encode(link.mav, node.target_system, t_ms)
+                link.send(node._cached)
+                self.prestream_setpoints += 1
+                self.prop.set_thrust(out.thrust_n)
+                continue
+            t_rel = node.t_rel_s = t_v - node.t_start_s
+            if t_rel > node.duration_s:
+                return
+            out = node._cycle(t_ms, t_rel, state)
+            self.prop.set_thrust(out.thrust_n)
+            breach = self.safety.update(state.pos_ned_m, state.quat)
+            if breach is not None:
+                self._say(f"{breach} at t={t_rel:.2f} s: switching to {node.modes.name} land mode", warn=True)
+                node.command(MAV_CMD_DO_SET_MODE, 1.0, *node.modes.land)
+                raise FlightError(f"safety limit breached: {breach}")
+            self._check_vehicle(t_rel)
+
+    def _check_vehicle(self, t_rel: float) -> None:
+        node = self.node
+        if node.crash:
+            raise FlightError(f"vehicle crashed: {node.crash}")
+        if node.failsafes:
+            raise FlightError(f"autopilot failsafe at t={t_rel:.3f} s: {node.events[-1]}")
+        if not node.armed:
+            raise FlightError(f"vehicle disarmed during the mission at t={t_rel:.3f} s")
+        if node.mode != node.modes.offboard:
+            raise FlightError(f"vehicle left {node.modes.offboard_name} at t={t_rel:.3f} s (mode {node.mode})")
+
+    def _step_phase(self, now: float, t0: float) -> None:
+        """prestream -> arming -> switching -> mission (module docstring)."""
+        node = self.node
+        if self.phase == "prestream":
+            if now - t0 < self.prestream_s or self.prestream_setpoints < 3:
+                return
+            self.preflight(now - t0)
+            if node.armed:
+                self._to_switching()
+            elif self.arm:
+                self.phase = "arming"
+                self._start_command(MAV_CMD_ARM, 1.0)
+            else:
+                self.phase = "waiting"
+                self._say("setpoints streaming; waiting for the pilot to arm (rctfc arms only with --arm)")
+        elif self.phase == "waiting":
+            if node.armed:
+                self._to_switching()
+        elif self.phase == "arming":
+            c = self._cmd
+            if c.result is not None and c.result != 0:
+                raise FlightError(f"arming refused (MAV_RESULT {c.result}); see the vehicle's STATUSTEXT: "
+                                  + "; ".join(node.events[-2:]))
+            if c.result == 0 and node.armed:  # ACKed and confirmed by a HEARTBEAT
+                self._to_switching()
+        elif self.phase == "switching":
+            c = self._cmd
+            if c.result is not None and c.result != 0:
+                raise FlightError(f"{node.modes.offboard_name} mode refused (MAV_RESULT {c.result}); "
+                                  + "; ".join(node.events[-2:]))
+            if c.result == 0 and node.armed and node.mode == node.modes.offboard:  # confirmed by a HEARTBEAT
+                self._start_mission()
+
+    def _to_switching(self) -> None:
+        self.phase = "switching"
+        self._start_command(MAV_CMD_DO_SET_MODE, 1.0, *self.node.modes.offboard)
+
+    def _start_mission(self) -> None:
+        node = self.node
+        node.output.reset()  # the pre-stream ran the law on the ground: start it fresh
+        now = time.monotonic()
+        t_v = self.vclock.to_vehicle_s(now)
+        node.t_start_s = t_v
+        node.t_rel_s = 0.0
+        state = self.prop.state_at(t_v)
+        if state is not None:
+            self.safety.set_origin(state.pos_ned_m)
+        self.phase = "mission"
+        self._say(f"{node.modes.offboard_name}: mission started on the fixed {self.rate_hz:g} Hz clock "
+                  f"(vehicle clock from {self.vclock.source}; limits {self.safety.limits.describe()})")
+
+    def summary(self) -> dict:
+        return {
+            "clock": "fixed", "rate_hz": self.rate_hz, "clock_source": self.vclock.source,
+            "timesync_rtt_s": self.vclock.rtt_s, "late_ticks": self.clock.late, "stale_cycles": self.stale_cycles,
+            "stream_rates_hz": dict(self.node.info.rates_hz), "requested_rates_hz": {
+                "ATTITUDE_QUATERNION": self.requested[MSG_ATTITUDE_QUATERNION],
+                "LOCAL_POSITION_NED": self.requested[MSG_LOCAL_POSITION_NED]},
+            "safety_breach": self.safety.breach,
+        }
+
+
+def fence_from_trajectory(trajectory, margin_m: float = 3.0, dt_s: float = 0.1) -> tuple[float, float]:
+    """(radius, height) of the smallest fence around the reference from its start, plus margin_m."""
+    p0 = trajectory.sample(0.0).pos
+    r = h = 0.0
+    n = max(1, math.ceil(trajectory.duration_s / dt_s))
+    for i in range(n + 1):
+        p = trajectory.sample(min(i * dt_s, trajectory.duration_s)).pos
+        r = max(r, math.hypot(p[0] - p0[0], p[1] - p0[1]))
+        h = max(h, p0[2] - p[2])
+    return r + margin_m, h + margin_m
