@@ -72,7 +72,9 @@ def add_mission_argument(p: argparse.ArgumentParser, help_text: str = "") -> Non
 
 
 def resolve_mission(args: argparse.Namespace, default: str | None = None) -> str:
-    """The mission from the positional argument or the deprecated `--mission` (not both), else `default`."""
+    """The mission from the positional argument or the deprecated `--mission` (not both), else `default`;
+    a file name that is not here but is a shipped mission (`mission/paper_sine.yaml`, `paper_sine`) means
+    the shipped one (rctfc/mission/files.py)."""
     from rctfc.errors import InputError
 
     flag = getattr(args, "mission_flag", None)
@@ -85,6 +87,9 @@ def resolve_mission(args: argparse.Namespace, default: str | None = None) -> str
         args.mission = default
     if not args.mission:
         raise InputError("MISSION: missing (allowed: a mission file, e.g. mission/hover.yaml)")
+    from rctfc.mission.files import find_mission
+
+    args.mission = find_mission(args.mission)  # a shipped mission by name works from any folder
     return args.mission
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import signal
@@ -60,7 +61,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[subprocess.Popen, str]:
     cmd = [sys.executable, "-m", "sim", "--scenario", scenario, "--link", "udpin:127.0.0.1:0",
-           "--report", str(folder / "sim.json")]
+           "--report", str(folder / "sim.json"), "--truth", str(folder / "truth.csv")]
     if args.realtime:
         cmd += ["--realtime", "--speed", str(args.speed or 1.0)]
     if args.seed is not None:
@@ -288,16 +289,52 @@ def _finish(args, folder: Path, code: int, scenario: str, sim_report: dict | Non
         verdict = "pass" if rms_norm is not None and rms_norm <= args.max_rms else "fail"
         if verdict == "fail" and code == 0:
             code = EXIT_VERDICT_FAILED
+    if summary is not None:
+        _add_true_tracking(args, folder, summary)
     info.update({
         "scenario": scenario, "connect": args.connect, "clock": "realtime" if args.realtime else "lockstep",
-        "seed": args.seed, "simulator": sim_report, "exit_code": code, "verdict": verdict,
-        "max_rms_m": args.max_rms,
+        "seed": sim_report.get("seed", args.seed) if sim_report else args.seed,
+        "seed_note": "used by the simulator" if sim_report else "unknown: not our simulator (--connect)",
+        "simulator": sim_report, "exit_code": code, "verdict": verdict, "max_rms_m": args.max_rms,
+        "git": git_commit(),
         "versions": {"rctfc": __version__, "python": sys.version.split()[0], **_dep_versions()},
     })
     run_path.write_text(json.dumps(info, indent=2, default=str) + "\n")
     if show:
         _print_summary(folder, info, code)
     return code
+
+
+def _add_true_tracking(args, folder: Path, summary: dict) -> None:
+    """summary["tracking_true"]: the errors against the simulator's true state (truth.csv), beside the
+    measured ones in summary["tracking"]; absent with --connect (the vehicle's truth is unknown)."""
+    from rctfc.mission import load_mission
+    from rctfc.node.flightlog import true_tracking
+
+    truth = folder / "truth.csv"
+    start = summary.get("mission_start_vehicle_s")
+    if not truth.exists() or start is None:
+        return
+    traj = load_mission(args.mission).trajectory
+    end = min(summary["flown_s"], traj.duration_s, args.duration or math.inf)  # the controlled cycles
+    summary["tracking_true"] = true_tracking(truth, traj, start, summary["tracking"]["metrics_from_s"], end)
+
+
+def git_commit() -> dict:
+    """The commit of the rctfc source tree that flew, or None (with the reason) outside a git checkout."""
+    root = Path(__file__).resolve().parents[1]
+    if not (root / ".git").exists():
+        return {"commit": None, "note": "not a git checkout (an installed package)"}
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10)
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        return {"commit": None, "note": f"git not usable: {e}"}
+    if head.returncode != 0:
+        return {"commit": None, "note": head.stderr.strip() or "git rev-parse failed"}
+    return {"commit": head.stdout.strip(), "dirty": bool(dirty.stdout.strip())}
 
 
 def _dep_versions() -> dict[str, str]:
@@ -324,9 +361,17 @@ def _print_summary(folder: Path, info: dict, code: int) -> None:
     rms, mx = format_tracking(tr)
     sim = info.get("simulator") or {}
     print(f"  outcome      {summary['outcome']} (exit {code})")
+    print(f"  mission      {info.get('mission_name', '?')}  scenario {info.get('scenario')}  "
+          f"controller {info.get('controller')}  seed {info.get('seed')}")
     print(f"  flown        {summary['flown_s']:.2f} s mission time, {summary['control_cycles']} control cycles")
-    print(f"  RMS error    {rms}")
-    print(f"  max error    {mx}")
+    true = summary.get("tracking_true")
+    label = "  (measured state)" if true else ""
+    print(f"  RMS error    {rms}{label}")
+    print(f"  max error    {mx}{label}")
+    if true:
+        rms_t, mx_t = format_tracking(true)
+        print(f"  RMS error    {rms_t}  (true state)")
+        print(f"  max error    {mx_t}  (true state)")
     print(f"  saturation   {tr['saturation_s']:.3f} s")
     crash = sim.get("crash") or summary.get("crash")
     failsafes = max(summary["failsafes"], sim.get("failsafes", 0))

@@ -48,6 +48,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--drop", type=float, default=0.0, metavar="P",
                    help="fault injection: drop each controller-link datagram, either way, with probability P")
     p.add_argument("--report", default=None, metavar="PATH", help="write a JSON run report here on exit")
+    p.add_argument("--truth", default=None, metavar="PATH",
+                   help="write the TRUE plant state of every control step here (CSV, sim time; rctfc fly uses it "
+                        "for true-state tracking errors)")
 
 
 def check_seed(seed: int | None) -> None:
@@ -142,7 +145,8 @@ def run(args: argparse.Namespace) -> int:
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
                          stream_rates_hz=_parse_rates(args.stream_rate), drop_p=args.drop, autopilot=args.autopilot,
                          mixer=args.mixer,
-                         signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None)
+                         signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None,
+                         truth_path=args.truth)
     server = SimServer(scenario, options)
 
     def stop(signum, frame):

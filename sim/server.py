@@ -38,6 +38,7 @@ from sim.autopilot import (
 from sim.personality import PERSONALITIES, with_actuator_mixer
 from sim.services import as_int
 from sim.streams import DEFAULT_RATES_HZ, StreamSchedule
+from sim.truth import TruthLog
 
 GCS_DRAIN_POLLS = 50
 LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "SET_ATTITUDE_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC",
@@ -64,6 +65,7 @@ class SimOptions:
     drop_p: float = 0.0  # fault injection on the controller link: datagram loss probability, each way
     autopilot: str = "px4"  # personality (sim/personality.py): px4 | ardupilot
     mixer: str = "passthrough"  # SET_ACTUATOR_CONTROL_TARGET: per-rotor (passthrough) | PX4 group 0 (quad-plus)
+    truth_path: str | None = None  # write the true state of every control step here (sim/truth.py)
 
 
 class Output:
@@ -114,6 +116,7 @@ class SimServer:
         self._last_valid_wall = -math.inf
         self._cmd_stamp_ms = -1  # stamp (ms) of the newest accepted command
         self._t0_wall = time.monotonic()
+        self.truth = TruthLog(options.truth_path) if options.truth_path else None
         self._report_state()
 
     @staticmethod
@@ -221,6 +224,8 @@ class SimServer:
 
     def _report_state(self) -> None:
         self.reported = self.rig.measure()
+        if self.truth is not None:
+            self.truth.add(self.t_s, self.plant)
 
     # --- output -------------------------------------------------------------------------------
     def _publish(self) -> None:
@@ -409,6 +414,8 @@ class SimServer:
         wall = time.monotonic() - self._t0_wall
         return {
             "sim_time_s": self.t_s,
+            "scenario": self.scenario.name,
+            "seed": self.scenario.seed,  # the seed used (the scenario's, or --seed)
             "wall_time_s": wall,
             "cpu_time_s": time.process_time(),
             "cpu_user_s": os.times().user,
@@ -427,6 +434,8 @@ class SimServer:
         }
 
     def close(self) -> None:
+        if self.truth is not None:
+            self.truth.close()
         if self.autopilot.armed:
             self.autopilot.disarm("simulator stopping")
         self._flush_statustexts()

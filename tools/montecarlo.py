@@ -1,6 +1,6 @@
 """Monte Carlo study of the paper scenario (rctfc/study/montecarlo.py): N random plants per controller.
 
-    python tools/montecarlo.py [-n 50] [--seed 0] [--duration S] [--out docs/results]
+    python tools/montecarlo.py [-n 50] [--seed 0] [--duration S] [--out results/montecarlo]
                                               [--controllers rct,rct_off,pid,se3] [--processes P]
                                               [--scenario paper] [--onset ramp|step] [--stem NAME]
 
@@ -27,7 +27,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("-n", type=int, default=50, help="random plants (runs per controller), default 50")
     p.add_argument("--seed", type=int, default=0, help="study seed (draws depend only on seed and run index)")
     p.add_argument("--duration", type=float, default=None, help="seconds per flight (default: the mission's, 30)")
-    p.add_argument("--out", default="docs/results", help="output folder (default docs/results)")
+    p.add_argument("-o", "--out", default="results/montecarlo",
+                   help="output folder (default results/montecarlo; --out docs/results: the shipped ones)")
     p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
                    help=f"comma-separated, from {', '.join(DEFAULT_CONTROLLERS)}")
     p.add_argument("--processes", type=int, default=None, help="worker processes (default: all cores)")

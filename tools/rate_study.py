@@ -1,7 +1,7 @@
 """RCT at several control rates with the paper's g_tau and the controller's recommended g_tau
 (rctfc/study/ratestudy.py), on the paper scenario.
 
-    python tools/rate_study.py [--rates 1000,500,250] [--duration S] [--out docs/results]
+    python tools/rate_study.py [--rates 1000,500,250] [--duration S] [--out results/ratestudy]
 
 Writes OUT/ratestudy.json, OUT/ratestudy.md and OUT/ratestudy.png and prints the table with the wall time.
 """
@@ -24,7 +24,8 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--rates", default=",".join(str(r) for r in RATES_HZ), help="control rates, Hz, comma-separated")
     p.add_argument("--duration", type=float, default=None, help="seconds per flight (default: the mission's, 30)")
-    p.add_argument("--out", default="docs/results", help="output folder (default docs/results)")
+    p.add_argument("-o", "--out", default="results/ratestudy",
+                   help="output folder (default results/ratestudy; --out docs/results: the shipped ones)")
     p.add_argument("--processes", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--exact-state", action="store_true",
                    help=f"controller sees exact doubles, not float32 as over MAVLink (outputs {STEM}_exact.*)")

@@ -61,6 +61,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from rctfc.mission.files import find_mission
+
+    if hasattr(args, "files"):
+        args.files = [find_mission(f) for f in args.files]
+    else:
+        args.file = find_mission(args.file)
     return {"check": _check, "import": _import, "sample": _sample}[args.action](args)
 
 

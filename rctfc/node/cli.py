@@ -291,7 +291,8 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
 
         tr = summary["tracking"]
         rms, mx = format_tracking(tr)
-        print(f"rctfc control: done ({outcome}); {summary['flown_s']:.2f} s, {summary['control_cycles']} cycles; "
+        print(f"rctfc control: done ({outcome}); scenario {cfg.run_info.get('scenario_nominal')}; "
+              f"{summary['flown_s']:.2f} s, {summary['control_cycles']} cycles; "
               f"RMS {rms}; max {mx}; saturation {tr['saturation_s']:.3f} s; failsafes {summary['failsafes']}",
               flush=True)
     return code

@@ -3,6 +3,8 @@ and run.json with the summary. Files are flushed on every exit path (see `Flight
 
 The .tlog format is pymavlink's: for every packet an 8-byte big-endian microsecond Unix time stamp,
 then the raw MAVLink packet (written by us: pymavlink's setup_logfile writes empty logs on UDP links).
+The stamps follow the vehicle's clock from its first state on (`FlightLog.vehicle_time`), so that a
+lockstep flight replays in MAVExplorer over its sim time.
 """
 
 from __future__ import annotations
@@ -75,6 +77,26 @@ class TrackingStats:
         }
 
 
+def true_tracking(truth_csv: Path, trajectory, start_vehicle_s: float, t_from_s: float,  # noqa: ANN001
+                  t_end_s: float) -> dict:
+    """Tracking errors against the simulator's TRUE state (sim/truth.py) instead of the measured one: the
+    same statistics as the flight summary (TrackingStats), over mission time t_from_s .. t_end_s, with the
+    reference sampled at mission time t = t_sim - start_vehicle_s."""
+    stats = TrackingStats(t_from_s)
+    with open(truth_csv) as f:
+        f.readline()
+        for line in f:
+            t_sim, x, y, z = (float(v) for v in line.split(",", 4)[:4])
+            t = t_sim - start_vehicle_s
+            if t < -1e-9 or t > t_end_s + 1e-9:
+                continue
+            rp = trajectory.sample(max(0.0, t)).pos
+            stats.add(t, (x - rp[0], y - rp[1], z - rp[2]), False)
+    out = stats.summary()
+    out.pop("saturation_s")  # a property of the commands, reported with the measured statistics
+    return out
+
+
 def format_tracking(tr: dict) -> tuple[str, str]:
     """Two summary lines ("RMS ...", "max ...") of a TrackingStats.summary()."""
     if not tr["samples"]:
@@ -98,10 +120,22 @@ class FlightLog:
         self._lines: list[str] = []
         self._pack = struct.Struct(">Q").pack
         self.closed = False
+        self._clock_offset_us: int | None = None  # Unix us minus vehicle us, fixed at the first state
+        self._vehicle_us = 0
+
+    def vehicle_time(self, time_boot_ms: int) -> None:
+        """The vehicle's clock (the time stamp of its newest state). From the first state on, .tlog stamps
+        follow it, anchored at that moment's wall clock: a lockstep flight's log spans its sim time, a
+        real-time flight's the wall clock."""
+        self._vehicle_us = time_boot_ms * 1000
+        if self._clock_offset_us is None:
+            self._clock_offset_us = int(time.time() * 1e6) - self._vehicle_us
 
     def tap(self, outgoing: bool, packet: bytes) -> None:
         """Link tap: every MAVLink packet of both directions into the .tlog."""
-        self._tlog.write(self._pack(int(time.time() * 1e6)) + packet)
+        off = self._clock_offset_us
+        stamp = int(time.time() * 1e6) if off is None else off + self._vehicle_us
+        self._tlog.write(self._pack(stamp) + packet)
 
     def row(self, values: tuple) -> None:
         """One control tick, values in CSV_COLUMNS order."""

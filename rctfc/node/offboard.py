@@ -209,6 +209,8 @@ class OffboardNode:
         self._last_ms = t_ms
         self._last_fresh = time.monotonic()
         t_s = t_ms * 1e-3
+        if self.log is not None:
+            self.log.vehicle_time(t_ms)
         if self.t_start_s is None:
             self.t_start_s = t_s
         t_rel = self.t_rel_s = t_s - self.t_start_s
@@ -300,6 +302,7 @@ class OffboardNode:
         return {
             "outcome": self.outcome,
             "flown_s": self.t_rel_s,
+            "mission_start_vehicle_s": self.t_start_s,  # vehicle time (time_boot_ms) of mission t = 0
             "control_cycles": self.cycles,
             "resent_states_answered": self.resent,
             "tracking": self.stats.summary(),

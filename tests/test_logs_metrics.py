@@ -1,0 +1,92 @@
+"""Logs and metrics (issue 14, item 7): the scenario in the summary and the folder name, the seed used and
+the git commit in run.json, tracking errors against the simulator's true state beside the measured ones,
+.tlog stamps in sim time for lockstep flights, shipped missions found from any folder, studies written
+to an output folder and never over docs/ by default."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import ROOT, only_flight
+from pymavlink import mavutil
+
+ENV = dict(os.environ, PYTHONUNBUFFERED="1", NO_COLOR="1")
+
+
+@pytest.fixture(scope="module")
+def gusty_flight(tmp_path_factory) -> tuple[Path, str]:
+    """A short lockstep flight in the gusty scenario (sensor noise, gusts) with an explicit seed."""
+    parent = tmp_path_factory.mktemp("runs")
+    r = subprocess.run([sys.executable, "-m", "rctfc", "fly", "mission/hover.yaml", "--scenario", "gusty",
+                        "--seed", "7", "--duration", "6", "--metrics-from", "2", "--log-dir", str(parent)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=240, env=ENV)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return only_flight(parent), r.stdout
+
+
+def test_folder_name_and_summary_say_the_scenario(gusty_flight):
+    folder, out = gusty_flight
+    assert re.fullmatch(r"\d{8}-\d{6}-hover-gusty-rct", folder.name), folder.name
+    assert "scenario gusty" in out and "seed 7" in out
+
+
+def test_run_json_has_the_seed_used_and_the_commit(gusty_flight):
+    info = json.loads((gusty_flight[0] / "run.json").read_text())
+    assert info["seed"] == 7 and info["simulator"]["seed"] == 7
+    git = info["git"]
+    assert (git["commit"] is not None and re.fullmatch(r"[0-9a-f]{40}", git["commit"])) or git["note"]
+
+
+def test_true_state_errors_beside_the_measured_ones(gusty_flight):
+    folder, out = gusty_flight
+    summary = json.loads((folder / "run.json").read_text())["summary"]
+    measured, true = summary["tracking"], summary["tracking_true"]
+    assert true["samples"] == measured["samples"] > 3000
+    # gusty's position sensor noise inflates the measured z error; the truth does not see it
+    assert true["rms_m"]["z"] < 0.7 * measured["rms_m"]["z"], (true, measured)
+    assert "(measured state)" in out and "(true state)" in out
+
+
+def test_truth_stream_has_one_row_per_control_step(gusty_flight):
+    folder, _ = gusty_flight
+    sim = json.loads((folder / "sim.json").read_text())
+    rows = (folder / "truth.csv").read_text().splitlines()
+    assert rows[0].startswith("t_s,x_m,y_m,z_m") and len(rows) - 1 == sim["counters"]["steps"] + 1
+
+
+def test_tlog_is_stamped_in_sim_time_for_a_lockstep_flight(gusty_flight):
+    """Between two states the .tlog stamps advance exactly as the states' sim time stamps do."""
+    log = mavutil.mavlink_connection(str(gusty_flight[0] / "flight.tlog"), dialect="common")
+    states = []
+    while (m := log.recv_match(type="ATTITUDE_QUATERNION")) is not None:
+        states.append((m._timestamp, m.time_boot_ms))
+    assert len(states) > 3000
+    (s0, b0), (s1, b1) = states[10], states[-1]
+    assert abs((s1 - s0) - (b1 - b0) * 1e-3) < 1e-3, (s1 - s0, (b1 - b0) * 1e-3)
+
+
+def test_compare_works_from_any_folder(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "rctfc", "compare", "--duration", "1", "--metrics-from", "0",
+                        "--no-plots", "--out", "cmp"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=400, env=ENV)
+    assert r.returncode == 0, r.stdout + r.stderr
+    res = json.loads((tmp_path / "cmp" / "results.json").read_text())
+    assert Path(res["mission"]).name == "paper_sine.yaml" and len(res["runs"]) == 4
+    assert all(run["metrics"] is not None for run in res["runs"]), res["runs"]
+
+
+def test_montecarlo_writes_to_results_not_docs(tmp_path):
+    docs = ROOT / "docs" / "results" / "montecarlo.md"
+    before = docs.stat().st_mtime_ns
+    r = subprocess.run([sys.executable, str(ROOT / "tools" / "montecarlo.py"), "-n", "1", "--duration", "6",
+                        "--controllers", "rct", "--processes", "1"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert (tmp_path / "results" / "montecarlo" / "montecarlo.md").exists()
+    assert docs.stat().st_mtime_ns == before
