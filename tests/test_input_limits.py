@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -65,7 +66,7 @@ def test_deep_nesting_is_refused_in_missions_and_scenarios(tmp_path, capsys, dee
     s = tmp_path / "s.yaml"
     s.write_text("description: " + deep + "\n")
     err = one_line_refusal(capsys, ["sim", "--scenario", str(s), "--duration", "0.01"])
-    assert err.startswith(f"rctfc sim: error: {s}:") or f"{s}:" in err
+    assert err.startswith(f"rctfc sim: error: {os.path.relpath(s)}:")  # scenarios are named relative to cwd
     assert "nesting:" in err
 
 
@@ -132,7 +133,7 @@ def test_seed_range_is_checked(tmp_path, capsys):
     s = tmp_path / "s.yaml"
     s.write_text(f"seed: {MAX_SEED + 1}\n")
     err = one_line_refusal(capsys, ["sim", "--scenario", str(s), "--duration", "0.01"])
-    assert f"{s}:1: seed: {MAX_SEED + 1} out of range" in err
+    assert f"{os.path.relpath(s)}:1: seed: {MAX_SEED + 1} out of range" in err
     s.write_text(f"seed: {MAX_SEED}\n")
     assert load_scenario(str(s)).seed == MAX_SEED
     err = one_line_refusal(capsys, ["sim", "--seed", "-1", "--duration", "0.01"])
