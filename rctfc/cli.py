@@ -20,6 +20,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "dash": ("rctfc.dash.cli", "live terminal telemetry dashboard on any MAVLink stream"),
     "compare": ("rctfc.compare", "reproduce the paper's comparison (RCT on/off, PID, SE(3))"),
     "plot": ("rctfc.plot", "plot one flight log, or overlay several"),
+    "sweep": ("rctfc.sweep.cli", "studies at scale: batched closed-loop sweeps (check, run, replay)"),
 }
 
 EXAMPLES: dict[str, str] = {

@@ -1,0 +1,1 @@
+"""Sweeps: many closed-loop flights from one spec (rctfc.sweep.spec), batched (rctfc.batch)."""

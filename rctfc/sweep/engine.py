@@ -1,0 +1,143 @@
+"""Running a sweep's chunks: one code path, two engines, resumable output folder.
+
+- `local`: a process pool over the cores (fork), chunks handed out one at a time;
+- `dask`: dask.distributed (the [cluster] extra). Without --address it starts a LocalCluster of real
+  worker processes on this machine; with --address it submits to a running scheduler (the workers
+  need rctfc installed). Each chunk is one task, `rctfc.sweep.runs.run_chunk`, in both engines, and a
+  run's result depends only on the spec and its index: identical across engines for a seed.
+
+The folder: spec.yaml (a copy), plan.json (what defines the sweep, with overrides), chunks/*.csv (each
+finished chunk, written atomically), then runs.csv, summary.json, summary.md and cdf.png. A sweep
+interrupted (Ctrl-C, a lost worker) resumes from its finished chunks when started again with the same
+spec and overrides into the same folder; a folder holding another sweep is refused.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+from rctfc.errors import InputError
+from rctfc.sweep import report
+from rctfc.sweep.runs import cells, columns, plan_chunks, run_chunk
+from rctfc.sweep.spec import SweepSpec
+
+ENGINES = ("local", "dask")
+
+
+def plan_identity(spec: SweepSpec) -> dict[str, Any]:
+    return {"spec_sha256": spec.text_sha256, "n": spec.n, "duration_s": spec.duration_s, "seed": spec.seed,
+            "chunk": spec.chunk, "format": 1}
+
+
+def _chunk_name(c: int, a: int) -> str:
+    return f"cell{c:03d}_run{a:08d}.csv"
+
+
+def prepare_out(spec: SweepSpec, out: Path, spec_text: str) -> set[str]:
+    """Create or reopen the output folder; the names of the chunk files already finished."""
+    ident = plan_identity(spec)
+    plan = out / "plan.json"
+    if plan.exists():
+        try:
+            old = json.loads(plan.read_text())
+        except (OSError, ValueError) as e:
+            raise InputError(f"{plan}: unreadable ({e}); use a new --out folder") from e
+        if old.get("identity") != ident:
+            raise InputError(f"{out}: holds another sweep (different spec or overrides); use a new --out folder")
+    elif out.exists() and any(out.iterdir()):
+        raise InputError(f"{out}: exists and is not a sweep folder (allowed: a new or empty folder, or an "
+                         "interrupted sweep of the same spec)")
+    (out / "chunks").mkdir(parents=True, exist_ok=True)
+    (out / "spec.yaml").write_text(spec_text)
+    plan.write_text(json.dumps({"identity": ident, "name": spec.name, "source": spec.source}, indent=1) + "\n")
+    return {p.name for p in (out / "chunks").glob("*.csv")}
+
+
+def _local(tasks: list, workers: int) -> Iterator[tuple]:
+    if workers <= 1 or len(tasks) <= 1:
+        for t in tasks:
+            yield run_chunk(t)
+        return
+    import multiprocessing
+
+    with multiprocessing.get_context("fork").Pool(min(workers, len(tasks))) as pool:
+        yield from pool.imap_unordered(run_chunk, tasks, chunksize=1)
+
+
+def _dask(tasks: list, workers: int, address: str | None) -> Iterator[tuple]:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError as e:
+        raise InputError("--engine dask needs dask.distributed: pip install -e '.[cluster]'") from e
+    cluster = None
+    if address:
+        client = Client(address, timeout="20s")
+    else:
+        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    try:
+        futures = client.map(run_chunk, tasks, pure=False)
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(spec: SweepSpec, out: Path, spec_text: str, *, engine: str = "local", workers: int | None = None,
+              address: str | None = None, progress: Callable[[int, int, int], None] | None = None) -> dict:
+    """Fly every unfinished chunk, then write runs.csv, summary.json, summary.md and cdf.png."""
+    if engine not in ENGINES:
+        raise InputError(f"--engine: {engine!r} unknown (allowed: {', '.join(ENGINES)})")
+    if address and engine != "dask":
+        raise InputError("--address: needs --engine dask")
+    workers = workers or os.cpu_count() or 1
+    done = prepare_out(spec, out, spec_text)
+    cols = columns(spec)
+    todo = [(spec, c, a, b) for c, a, b in plan_chunks(spec) if _chunk_name(c, a) not in done]
+    total_runs = len(cells(spec)) * spec.n
+    finished = total_runs - sum(b - a for _, _, a, b in todo)
+    start = time.perf_counter()
+    if progress:
+        progress(finished, total_runs, 0)
+    it = _dask(todo, workers, address) if engine == "dask" else _local(todo, workers)
+    for (c, a, b), rows in it:
+        path = out / "chunks" / _chunk_name(c, a)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(report.rows_to_csv(rows, cols))
+        os.replace(tmp, path)
+        finished += b - a
+        if progress:
+            progress(finished, total_runs, b - a)
+    wall = time.perf_counter() - start
+    return finish(spec, out, cols, wall, engine)
+
+
+def finish(spec: SweepSpec, out: Path, cols: list[str], wall_s: float, engine: str) -> dict:
+    rows: list[dict[str, Any]] = []
+    for c, a, _b in plan_chunks(spec):
+        rows += report.read_csv(out / "chunks" / _chunk_name(c, a))
+    rows.sort(key=lambda r: (int(r["cell"]), int(r["run"])))
+    (out / "runs.csv").write_text(report.rows_to_csv(rows, cols))
+    meta = {
+        "name": spec.name, "description": spec.description, "scenario": spec.scenario and Path(spec.scenario).name,
+        "missions": [Path(m).stem for m in spec.missions], "n": spec.n, "seed": spec.seed,
+        "duration_s": spec.duration_s, "chunk": spec.chunk, "engine": engine, "wall_s_last_session": wall_s,
+        "failure_rule": {"crash": True, "non_finite": True, "max_rms_m": spec.max_rms_m,
+                         "max_error_m": spec.max_error_m},
+        "python": sys.version.split()[0],
+    }
+    cl = cells(spec)
+    summary = report.summarize(rows, cl, meta)
+    report.write_summary(out / "summary.json", summary)
+    (out / "summary.md").write_text(report.summary_markdown(summary))
+    report.figure(rows, cl, out / "cdf.png")
+    return summary

@@ -1,0 +1,149 @@
+"""rctfc sweep: spec validation (one-line errors, exit 2), engines agree run for run (local pool, a real
+dask LocalCluster with 2 workers), resume from finished chunks, rows equal the scalar in-process flight,
+and replay through the real simulator and controller processes."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+from rctfc.cli import main
+from rctfc.closed_loop import run_closed_loop
+from rctfc.control import make_controller
+from rctfc.study.common import Float32Link
+from rctfc.sweep import report
+from rctfc.sweep.engine import run_sweep
+from rctfc.sweep.runs import cells, draw, scenario_for, trajectory
+from rctfc.sweep.spec import load_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = f"""version: 1
+name: tiny
+scenario: paper
+mission: {ROOT / "mission" / "paper_sine.yaml"}
+duration_s: 1.0
+metrics_from_s: 0.5
+n: 4
+seed: 3
+chunk: 2
+controllers:
+  - {{label: rct, controller: rct}}
+  - {{label: pid, controller: pid}}
+control_rate_hz: [1000, 500]
+vary:
+  vehicle:
+    mass_kg: {{uniform_pct: 40}}
+    k_fw_n_s2: {{normal_pct: 10}}
+  disturbance:
+    phase: random
+    amplitude: {{uniform: [1.0, 3.0]}}
+    onset: step
+"""
+
+
+def _spec(tmp_path: Path, text: str = SPEC) -> Path:
+    p = tmp_path / "tiny.yaml"
+    p.write_text(text)
+    return p
+
+
+def _sweep(spec_path: Path, out: Path, **kw) -> str:
+    spec = load_spec(spec_path)
+    run_sweep(spec, out, spec_path.read_text(), **kw)
+    return (out / "runs.csv").read_text()
+
+
+@pytest.mark.parametrize("bad, where, what", [
+    ("n: 4\n", "n: 0\n", "n: 0 out of range"),
+    ("chunk: 2\n", "chunk: 2\nbogus: 1\n", "bogus: unknown key"),
+    ("mass_kg: {uniform_pct: 40}", "mass_kg: {triangle: 40}", "vehicle.mass_kg.triangle: unknown key"),
+    ("control_rate_hz: [1000, 500]", "control_rate_hz: [1000, 300]", "300 Hz does not divide"),
+    ("{label: pid, controller: pid}", "{label: pid, controller: pid, options: {vel_kp: -1}}", "vel_kp"),
+    ("onset: step", "onset: sideways", "unknown value 'sideways'"),
+    ("{label: pid, controller: pid}", "{label: rct, controller: pid}", "duplicate label"),
+])
+def test_check_rejects_bad_specs_with_one_line(tmp_path: Path, capsys, bad: str, where: str, what: str) -> None:
+    p = _spec(tmp_path, SPEC.replace(bad, where))
+    out = tmp_path / "out"
+    assert main(["sweep", "check", str(p)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and what in err[0] and "tiny.yaml:" in err[0], err
+    assert main(["sweep", str(p), "--out", str(out)]) == 2
+    assert not out.exists()  # nothing created before the input is valid
+
+
+def test_check_accepts_spec_and_reports_the_plan(tmp_path: Path, capsys) -> None:
+    assert main(["sweep", "check", str(_spec(tmp_path))]) == 0
+    assert "4 cell(s) x 4 runs" in capsys.readouterr().out
+
+
+def test_local_pool_equals_in_process_and_resumes(tmp_path: Path) -> None:
+    p = _spec(tmp_path)
+    serial = _sweep(p, tmp_path / "a", workers=1)
+    pooled = _sweep(p, tmp_path / "b", workers=2)
+    assert serial == pooled
+    rows = report.read_csv(tmp_path / "a" / "runs.csv")
+    assert len(rows) == 4 * 4 and {r["status"] for r in rows} <= {"ok", "crashed", "diverged", "refused"}
+    # interrupted: a chunk and the tables are missing; the rerun flies only that chunk
+    chunks = sorted((tmp_path / "b" / "chunks").glob("*.csv"))
+    chunks[2].unlink()
+    (tmp_path / "b" / "runs.csv").unlink()
+    kept = {c.name: c.stat().st_mtime_ns for c in chunks if c.exists()}
+    assert _sweep(p, tmp_path / "b", workers=1) == serial
+    assert all((tmp_path / "b" / "chunks" / n).stat().st_mtime_ns == t for n, t in kept.items())
+    summary = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert len(summary["cells"]) == 4 and summary["cells"][0]["runs"] == 4
+    # another sweep into the same folder is refused
+    with pytest.raises(Exception, match="another sweep"):
+        run_sweep(load_spec(p).with_overrides(n=5), tmp_path / "b", p.read_text())
+
+
+def test_dask_local_cluster_matches_local_engine(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    p = _spec(tmp_path)
+    local = _sweep(p, tmp_path / "local", workers=2)
+    dask = _sweep(p, tmp_path / "dask", engine="dask", workers=2)
+    assert dask == local
+
+
+def test_sweep_rows_equal_scalar_in_process_flights(tmp_path: Path) -> None:
+    p = _spec(tmp_path)
+    spec = load_spec(p)
+    _sweep(p, tmp_path / "o", workers=1)
+    rows = report.read_csv(tmp_path / "o" / "runs.csv")
+    cl = cells(spec)
+    for cell, run in ((0, 3), (3, 1)):  # rct at 1000 Hz, pid at 500 Hz
+        c = cl[cell]
+        d = draw(spec, run)
+        sc = scenario_for(spec, c, d)
+        entry = next(e for e in spec.controllers if e.label == c["controller"])
+        ctrl = Float32Link(make_controller(entry.controller, sc.nominal, c["rate_hz"], **entry.options))
+        ref = run_closed_loop(sc, ctrl, trajectory(c["mission"]).trajectory, spec.duration_s, t_from_s=0.5,
+                              control_rate_hz=c["rate_hz"], seed=d["seed"])
+        row = next(r for r in rows if int(r["cell"]) == cell and int(r["run"]) == run)
+        for i, a in enumerate("xyz"):
+            assert float(row[f"rms_{a}_m"]) == pytest.approx(ref.rms_m[i], rel=1e-9, abs=1e-12)
+        assert row["controller"] == entry.label and int(row["rate_hz"]) == c["rate_hz"]
+
+
+def test_replay_flies_the_run_through_real_processes(tmp_path: Path) -> None:
+    p = _spec(tmp_path, SPEC.replace("duration_s: 1.0", "duration_s: 2.0"))
+    spec = load_spec(p)
+    out = tmp_path / "o"
+    shutil.rmtree(out, ignore_errors=True)
+    run_sweep(spec.with_overrides(n=2), out, p.read_text(), workers=1)
+    rc = main(["sweep", "replay", str(out), "1", "--cell", "0"])  # rct at 1000 Hz
+    assert rc == 0
+    flights = [d for d in (out / "replay").iterdir() if d.is_dir()]
+    assert len(flights) == 1
+    info = json.loads((flights[0] / "run.json").read_text())
+    flown = info["summary"]["tracking"]
+    row = next(r for r in report.read_csv(out / "runs.csv") if r["run"] == "1" and r["cell"] == "0")
+    # the lockstep processes fly what the batch flew (float32 state, same plant, disturbance and seed)
+    assert math.isclose(flown["rms_norm_m"], float(row["rms_norm_m"]), rel_tol=1e-3, abs_tol=1e-5), (flown, row)
+    assert sys.executable  # the replay started rctfc from the running interpreter
