@@ -31,6 +31,8 @@ EXAMPLES: dict[str, str] = {
     "dash": "rctfc dash udpin:127.0.0.1:14550 --refresh 10",
     "compare": "rctfc compare mission/paper_sine.yaml --scenario paper --out results/compare",
     "plot": "rctfc plot runs/FLIGHT_FOLDER --out plots",
+    "sweep": "rctfc sweep sweeps/paper_mc.yaml --n 200 --engine dask --out results/mc\n"
+             "  rctfc sweep check sweeps/paper_mc.yaml\n  rctfc sweep replay results/mc 17 --controller pid",
 }
 
 

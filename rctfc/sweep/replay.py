@@ -94,9 +94,10 @@ def replay(out: Path, run: int, cell: int | None = None, controller: str | None 
     scen_file = folder / f"run{run}-cell{cell}.yaml"
     scen_file.write_text(yaml.safe_dump(scenario_document(sc), sort_keys=False))
     cmd = [sys.executable, "-m", "rctfc", "fly", c["mission"], "--scenario", str(scen_file),
-           "--controller", entry.controller, "--rate", str(c["rate_hz"]), "--duration", repr(spec.duration_s),
-           "--metrics-from", repr(metrics_from(spec, c["mission"])), "--seed", str(d["seed"]),
-           "--log", str(folder), "--no-color"]
+           "--controller", entry.controller, "--control-rate", str(c["rate_hz"]),
+           "--duration", repr(spec.duration_s), "--metrics-from", repr(metrics_from(spec, c["mission"])),
+           "--seed", str(d["seed"]),
+           "--log-dir", str(folder), "--no-color"]
     for k, v in entry.options.items():
         cmd += ["--set", f"{k}={_set_value(v)}"]
     cmd += extra or []
