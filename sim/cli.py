@@ -31,6 +31,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mixer", choices=("passthrough", "quad-plus"), default="passthrough",
                    help="SET_ACTUATOR_CONTROL_TARGET group 0: per-rotor commands c_i in [0, 1] (passthrough, the "
                         "rotors profile) or PX4 <= 1.13 roll/pitch/yaw/thrust through a quad + mixer (quad-plus)")
+    p.add_argument("--telemetry", choices=("paired", "realistic"), default="paired",
+                   help="paired: ATTITUDE_QUATERNION + LOCAL_POSITION_NED every control period, one stamp (exact, "
+                        "lockstep); realistic (needs --realtime): each stream at the autopilot's own rate and "
+                        "stamps, SET_MESSAGE_INTERVAL changes them, the scenario's link latency and jitter")
     p.add_argument("--system-id", type=int, default=1, help="MAVLink system id (default %(default)s)")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's random seed")
     p.add_argument("--control-rate", type=int, default=None, metavar="HZ",
@@ -99,6 +103,9 @@ def check_input(args: argparse.Namespace) -> None:
     check_positive(args.speed, "--speed", "(sim seconds per wall second)")
     check_positive(args.duration, "--duration", "s of sim time")
     check_seed(args.seed)
+    if args.telemetry == "realistic" and args.lockstep:
+        raise InputError("--telemetry realistic: real autopilots stream on their own clock; needs --realtime "
+                         "(lockstep runs on paired telemetry)")
     if args.mixer == "quad-plus" and args.autopilot != "px4":
         raise InputError("--mixer quad-plus: offboard actuator controls are PX4's (<= 1.13); ArduPilot never "
                          "accepted them (allowed: --autopilot px4, or --mixer passthrough)")
@@ -140,11 +147,14 @@ def run(args: argparse.Namespace) -> int:
     if args.seed is not None:
         scenario = replace(scenario, seed=args.seed)
     scenario = apply_control_rate(scenario, args.control_rate, args.lockstep)
+    if scenario.sensor_jitter_s > 0 and args.telemetry != "realistic":
+        print(f"rctfc sim: note: {scenario.name}: transport.sensor_jitter_s applies only with --telemetry realistic",
+              file=sys.stderr)
     options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed or 1.0,
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
                          stream_rates_hz=_parse_rates(args.stream_rate), drop_p=args.drop, autopilot=args.autopilot,
-                         mixer=args.mixer,
+                         mixer=args.mixer, telemetry=args.telemetry,
                          signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None,
                          truth_path=args.truth)
     server = SimServer(scenario, options)
@@ -155,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
     old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     ctrl = server.controller.link
     clock = "lockstep" if args.lockstep else "realtime"
-    print(f"rctfc sim: scenario={scenario.name} autopilot={args.autopilot} clock={clock} "
+    print(f"rctfc sim: scenario={scenario.name} autopilot={args.autopilot} clock={clock} telemetry={args.telemetry} "
           f"link={ctrl.url} controller-connect={ctrl.local_url} "
           f"gcs={','.join(o.link.url for o in server.outputs[1:]) or '-'}", flush=True)
     try:

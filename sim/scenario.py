@@ -43,7 +43,7 @@ TOP_KEYS = (
     "name", "description", "seed", "vehicle", "uncertainty", "motor", "disturbance", "sensors", "ground",
     "crash", "initial", "physics_rate_hz", "control_rate_hz", "failsafe_timeout_s", "transport",
 )
-TRANSPORT_KEYS = ("sensor_delay_s", "actuator_delay_s")
+TRANSPORT_KEYS = ("sensor_delay_s", "actuator_delay_s", "sensor_jitter_s")
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,7 @@ class Scenario:
     motor_slew_rad_s2: float = 0.0  # rotor slew limit |w'| (rad/s^2), 0 = none
     sensor_delay_s: float = 0.0  # transport delay sensors -> controller (sim.rig.Rig)
     actuator_delay_s: float = 0.0  # transport delay controller -> rotors
+    sensor_jitter_s: float = 0.0  # `rctfc sim --telemetry realistic`: extra delay per datagram, uniform in [0, this]
     sensors: SensorNoiseConfig = field(default_factory=SensorNoiseConfig)
     ground: GroundConfig = field(default_factory=GroundConfig)
     initial: InitialState = field(default_factory=InitialState)
@@ -225,7 +226,8 @@ def parse_scenario(text: str, src: str = "<scenario>", path: Path | None = None)
     if "transport" in top:
         tm = r.mapping(top["transport"][1], "transport", TRANSPORT_KEYS)
         for k, (_, v) in tm.items():
-            delays[k] = _whole_steps(r, v, f"transport.{k}", physics_hz)
+            delays[k] = r.number(v, f"transport.{k}", ge=0.0, le=1.0) if k == "sensor_jitter_s" else \
+                _whole_steps(r, v, f"transport.{k}", physics_hz)
     if "sensors" in top:
         sm = r.mapping(top["sensors"][1], "sensors", SENSOR_KEYS)
         if "latency_s" in sm:
@@ -238,7 +240,8 @@ def parse_scenario(text: str, src: str = "<scenario>", path: Path | None = None)
     return Scenario(
         name=name, description=description, nominal=nominal, true=true, uncertainty=factors,
         disturbance=disturbance, motor_tau_s=motor_tau_s, motor_slew_rad_s2=motor_slew,
-        sensor_delay_s=delays["sensor_delay_s"], actuator_delay_s=delays["actuator_delay_s"], sensors=sensors,
+        sensor_delay_s=delays["sensor_delay_s"], actuator_delay_s=delays["actuator_delay_s"],
+        sensor_jitter_s=delays["sensor_jitter_s"], sensors=sensors,
         ground=ground, initial=initial,
         physics_rate_hz=physics_hz, control_rate_hz=control_hz, failsafe_timeout_s=failsafe,
         crash_tilt_deg=crash_tilt, seed=seed, source=path,

@@ -37,8 +37,9 @@ from sim.autopilot import (
 )
 from sim.personality import PERSONALITIES, with_actuator_mixer
 from sim.services import as_int
-from sim.streams import DEFAULT_RATES_HZ, StreamSchedule
+from sim.streams import DEFAULT_RATES_HZ, REALISTIC_RATES_HZ, StreamSchedule
 from sim.truth import TruthLog
+from sim.wire import DelayedLink
 
 GCS_DRAIN_POLLS = 50
 LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "SET_ATTITUDE_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC",
@@ -66,6 +67,7 @@ class SimOptions:
     autopilot: str = "px4"  # personality (sim/personality.py): px4 | ardupilot
     mixer: str = "passthrough"  # SET_ACTUATOR_CONTROL_TARGET: per-rotor (passthrough) | PX4 group 0 (quad-plus)
     truth_path: str | None = None  # write the true state of every control step here (sim/truth.py)
+    telemetry: str = "paired"  # paired: the state pair every tick | realistic: streams at their own rates
 
 
 class Output:
@@ -82,6 +84,11 @@ class SimServer:
     def __init__(self, scenario, options: SimOptions) -> None:
         self.scenario = scenario
         self.options = options
+        self.realistic = options.telemetry == "realistic"
+        if self.realistic:  # sensor_delay_s is the wire's latency then, not a delay of the state's content
+            from dataclasses import replace
+
+            scenario = replace(scenario, sensor_delay_s=0.0)
         self.rig = scenario.make_rig()  # plant + transport delays + sensor model (sim/rig.py)
         self.plant = self.rig.plant
         self.autopilot = Autopilot(
@@ -106,7 +113,14 @@ class SimServer:
         sid = options.system_id
         rates = {**DEFAULT_RATES_HZ, **options.stream_rates_hz}
         key = options.signing_key
-        self.controller = Output(open_link(options.link_url, sid, 1, key), True, rates)
+        ctrl_rates = {**REALISTIC_RATES_HZ[options.autopilot], **options.stream_rates_hz} if self.realistic else rates
+        link = open_link(options.link_url, sid, 1, key)
+        self.wire: DelayedLink | None = None
+        wire_s = (self.scenario.sensor_delay_s, self.scenario.sensor_jitter_s)
+        if self.realistic and (wire_s[0] > 0 or wire_s[1] > 0):
+            link = self.wire = DelayedLink(link, *wire_s, seed=scenario.seed)
+            self.wire.clock = time.monotonic
+        self.controller = Output(link, True, ctrl_rates)
         self.outputs = [self.controller] + [Output(open_link(u, sid, 1, key), False, rates) for u in options.gcs_urls]
         if options.drop_p > 0:
             self.controller.link.set_drop(options.drop_p, scenario.seed)
@@ -117,6 +131,7 @@ class SimServer:
         self._cmd_stamp_ms = -1  # stamp (ms) of the newest accepted command
         self._t0_wall = time.monotonic()
         self.truth = TruthLog(options.truth_path) if options.truth_path else None
+        self._last_step_wall = self._t0_wall
         self._report_state()
 
     @staticmethod
@@ -197,11 +212,15 @@ class SimServer:
         return False
 
     def _wait_until(self, wall_deadline: float) -> None:
+        wire = self.wire
         while not self.stop_requested:
-            remaining = wall_deadline - time.monotonic()
+            now = time.monotonic()
+            if wire is not None:
+                wire.flush(now)
+            remaining = wall_deadline - now
             if remaining <= 0:
                 return
-            self._poll(remaining)
+            self._poll(remaining if wire is None else max(0.0, min(remaining, wire.next_due_s - now)))
 
     def _advance(self) -> None:
         ap = self.autopilot
@@ -215,6 +234,7 @@ class SimServer:
             self.rig.command(rotors)
             self.rig.advance(self.substeps, self.dt_phys_s)
         self.tick += 1
+        self._last_step_wall = time.monotonic()
         self.counters["steps"] += 1
         self.stream_clock_s += self.period_us * 1e-6
         self.applied = rotors if rotors is not None else (0.0, 0.0, 0.0, 0.0)
@@ -233,10 +253,11 @@ class SimServer:
         t_us = self.t_us
         t_ms = t_us // 1000
         ctrl = self.controller
-        ctrl.link.send(*telemetry.state_pair(ctrl.link.mav, self.reported, t_ms))
+        if not self.realistic:
+            ctrl.link.send(*telemetry.state_pair(ctrl.link.mav, self.reported, t_ms))
         for out in self.outputs:
             due = out.streams.due(self.stream_clock_s)
-            if out.is_controller:
+            if out.is_controller and not self.realistic:
                 due = [n for n in due if n not in ("ATTITUDE_QUATERNION", "LOCAL_POSITION_NED")]
             if due:
                 mav = out.link.mav
@@ -274,8 +295,7 @@ class SimServer:
                 out.link.send(*replies)
         elif mtype == "TIMESYNC":
             if m.tc1 == 0:
-                now_ns = time.monotonic_ns() - int(self._t0_wall * 1e9)
-                out.link.send(out.link.mav.timesync_encode(now_ns, m.ts1))
+                out.link.send(out.link.mav.timesync_encode(self._vehicle_clock_ns(), m.ts1))
         elif mtype == "PING":
             if m.target_system == 0:
                 out.link.send(out.link.mav.ping_encode(m.time_usec, m.seq, m.get_srcSystem(), m.get_srcComponent()))
@@ -321,6 +341,15 @@ class SimServer:
 
     def _free_running_now(self) -> bool:
         return self.autopilot.armed and time.monotonic() - self._last_valid_wall > self.options.link_timeout_s
+
+    def _vehicle_clock_ns(self) -> int:
+        """TIMESYNC tc1: the vehicle's time since boot, the clock of every time_boot_ms it sends (sim
+        time; in real time it runs with the wall clock, and between steps the wall time since the last one
+        is added, scaled by the speed). Paired telemetry keeps the wall clock since start."""
+        if not self.realistic:
+            return time.monotonic_ns() - int(self._t0_wall * 1e9)
+        since_step_s = min(time.monotonic() - self._last_step_wall, self.period_us * 1e-6 / self.options.speed)
+        return self.t_us * 1000 + int(since_step_s * self.options.speed * 1e9)
 
     def _for_us(self, m) -> bool:
         return m.target_system in (0, self.options.system_id) and m.target_component in (0, 1)
@@ -425,6 +454,9 @@ class SimServer:
             "autopilot": self.options.autopilot,
             "mixer": self.options.mixer,
             "guided_timeouts": self.autopilot.guided_timeouts,
+            "telemetry": self.options.telemetry,
+            "stream_rates_hz": {n: (0.0 if math.isinf(iv) else 1.0 / iv) for n, iv in
+                                self.controller.streams.interval_s.items()},
             "crash": self.autopilot.crash_reason,
             "failsafes": self.autopilot.failsafe_count,
             "counters": {**self.counters, "bad_data": sum(o.link.bad_data for o in self.outputs),

@@ -19,6 +19,21 @@ DEFAULT_RATES_HZ: dict[str, float] = {
     "HOME_POSITION": 0.2,
 }
 
+# `--telemetry realistic`: the controller link streams like the autopilot's companion-computer port.
+# PX4: the "onboard" MAVLink mode (mavlink_main.cpp, MAVLINK_MODE_ONBOARD): ATTITUDE 100 Hz,
+# ATTITUDE_QUATERNION 50 Hz, LOCAL_POSITION_NED 30 Hz, GLOBAL_POSITION_INT 50 Hz, EXTENDED_SYS_STATE
+# 5 Hz, ACTUATOR_CONTROL_TARGET 10 Hz, HOME_POSITION 0.5 Hz. ArduPilot streams groups at its SRn_*
+# rates (ATTITUDE in EXTRA1, LOCAL_POSITION_NED in POSITION; modelled as 4 Hz and 3 Hz) and sends
+# ATTITUDE_QUATERNION only when asked: companion computers set what they need with
+# MAV_CMD_SET_MESSAGE_INTERVAL (ardupilot.org, "Requesting Data From The Autopilot").
+REALISTIC_RATES_HZ: dict[str, dict[str, float]] = {
+    "px4": {**DEFAULT_RATES_HZ, "ATTITUDE": 100.0, "ATTITUDE_QUATERNION": 50.0, "LOCAL_POSITION_NED": 30.0,
+            "GLOBAL_POSITION_INT": 50.0, "EXTENDED_SYS_STATE": 5.0, "ACTUATOR_CONTROL_TARGET": 10.0,
+            "HOME_POSITION": 0.5, "VFR_HUD": 10.0, "GPS_RAW_INT": 5.0},
+    "ardupilot": {**DEFAULT_RATES_HZ, "ATTITUDE": 4.0, "ATTITUDE_QUATERNION": 0.0, "LOCAL_POSITION_NED": 3.0,
+                  "GLOBAL_POSITION_INT": 3.0, "ACTUATOR_CONTROL_TARGET": 0.0, "VFR_HUD": 4.0},
+}
+
 MESSAGE_IDS: dict[str, int] = {
     "HEARTBEAT": 0,
     "SYS_STATUS": 1,

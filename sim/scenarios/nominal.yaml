@@ -84,7 +84,10 @@ control_rate_hz: 1000             # controller exchanges per second; must divide
 failsafe_timeout_s: 0.5           # simulated seconds without a fresh command before the failsafe, > 0
 
 # Transport delays in sim time (sim/rig.py), seconds, whole physics steps, in [0, 1]; exact in lockstep and
-# the same in the in-process loop.
+# the same in the in-process loop. With `rctfc sim --telemetry realistic` (real time) sensor_delay_s is
+# instead the link latency of every datagram to the controller (wall time), plus sensor_jitter_s: messages
+# then carry their sample time, so the controller sees how old they are (sim/wire.py).
 transport:
   sensor_delay_s: 0.0             # the state reaches the controller this late
   actuator_delay_s: 0.0           # a command reaches the rotors this late
+  sensor_jitter_s: 0.0            # rctfc sim --telemetry realistic only: each datagram up to this much later
