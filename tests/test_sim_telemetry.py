@@ -87,10 +87,10 @@ def test_link_latency_delays_every_datagram_and_timesync_sees_it(sim_factory, tm
     conn = connect(sim.connect_url)
     recv_until(conn, lambda m: m.get_type() == "HEARTBEAT")
     rtts, offsets = [], []
-    for i in range(5):
+    for _ in range(5):
         ts1 = time.monotonic_ns()
         conn.mav.timesync_send(0, ts1)
-        reply = recv_until(conn, lambda m: m.get_type() == "TIMESYNC" and m.ts1 == ts1)
+        reply = recv_until(conn, lambda m, ts1=ts1: m.get_type() == "TIMESYNC" and m.ts1 == ts1)
         rtts.append((time.monotonic_ns() - ts1) * 1e-9)
         att = recv_until(conn, lambda m: m.get_type() == "ATTITUDE")
         offsets.append(reply.tc1 * 1e-6 - att.time_boot_ms)  # the vehicle clock vs the stamps it sends, ms
