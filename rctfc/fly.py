@@ -69,6 +69,8 @@ def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[
     if args.control_rate is not None:  # the simulator steps at the controller's rate
         cmd += ["--control-rate", str(int(args.control_rate))]
     cmd += ["--autopilot", args.autopilot]
+    if args.output == "px4-actuators":  # group 0 = roll, pitch, yaw, thrust through the simulator's mixer
+        cmd += ["--mixer", "quad-plus"]
     for u in gcs_urls:
         cmd += ["--gcs", u]
     if args.signing_key is not None:
@@ -188,6 +190,9 @@ def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
         raise InputError("--dry-run: only with --connect URL (a vehicle rctfc did not start)")
     if args.signing_key is not None:
         parse_signing_key(args.signing_key)
+    from rctfc.node.vehicle_info import parse_param_sets
+
+    parse_param_sets(args.param_set)
     mission, scenario, _, _, _ = build(args)  # mission, scenario, --duration, --control-rate, --set, --no-rct
     if args.connect is None:
         from rctfc.mission.flyable import check_flyable
@@ -218,6 +223,10 @@ def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, t
         cmd.append("--arm")
     if args.dry_run:
         cmd.append("--dry-run")
+    for pair in args.param_set:
+        cmd += ["--param-set", pair]
+    if args.connect is None and args.autopilot == "ardupilot" and args.output in ("attitude", "rates"):
+        cmd += ["--param-set", "GUID_OPTIONS=8"]  # our own simulator: SET_ATTITUDE_TARGET thrust is thrust
     for flag in ("hover_throttle", "clock", "fence_radius", "fence_height", "tilt_limit"):
         if getattr(args, flag) is not None:
             cmd += ["--" + flag.replace("_", "-"), str(getattr(args, flag))]

@@ -68,6 +68,9 @@ def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tilt-limit", type=float, default=None, metavar="DEG",
                    help="tilt limit, deg (default: the mission's limits.max_tilt + 15, at most 80); a breach "
                         "switches to LAND (fixed clock)")
+    p.add_argument("--param-set", action="append", default=[], metavar="NAME=VALUE",
+                   help="set a vehicle parameter before flying (PARAM_SET, confirmed by its PARAM_VALUE echo; "
+                        "repeatable), e.g. GUID_OPTIONS=8 on ArduPilot")
     p.add_argument("--prestream", type=float, default=1.0, metavar="S",
                    help="stream setpoints this long before asking for OFFBOARD/GUIDED (fixed clock; default "
                         "%(default)s s)")
@@ -195,7 +198,9 @@ def run(args: argparse.Namespace) -> int:
                      stale_s=args.stale_timeout, lost_s=args.lost_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
                      signing_key=key, log_dir=log_dir, run_info={**info, "link": args.connect},
                      progress=_print_progress if args.progress else None, rate_hz=info["rate_hz"])
-    setup = OutputSetup(args.output, scenario.nominal, args.hover_throttle)
+    from rctfc.node.vehicle_info import parse_param_sets
+
+    setup = OutputSetup(args.output, scenario.nominal, args.hover_throttle, parse_param_sets(args.param_set))
     if not 0 <= args.prestream <= 30:
         raise InputError(f"--prestream: must be within 0..30 s, got {args.prestream:g}")
     fixed = None
@@ -222,8 +227,10 @@ def _print_progress(t_s: float, duration_s: float, err_m: float) -> None:
 class OutputSetup:
     """The output profile and what it needs, resolved against the vehicle once connected."""
 
-    def __init__(self, profile: str = "rotors", nominal=None, hover_throttle: float | None = None) -> None:
+    def __init__(self, profile: str = "rotors", nominal=None, hover_throttle: float | None = None,
+                 param_sets: dict[str, float] | None = None) -> None:
         self.profile, self.nominal, self.hover_flag = profile, nominal, hover_throttle
+        self.param_sets = param_sets or {}
 
     def apply(self, node) -> None:
         """Check that the vehicle takes the profile, read what it needs, install the output stage."""
@@ -232,6 +239,10 @@ class OutputSetup:
         from rctfc.node.vehicle_info import HOVER_PARAMS, check_guided_thrust, hover_from_params, read_params
 
         check_profile(node.modes, self.profile)
+        if self.param_sets:
+            from rctfc.node.vehicle_info import set_params
+
+            set_params(node, self.param_sets)
         if self.profile in ("rotors", "px4-actuators"):
             node.output = make_output(self.profile, node.controller, self.nominal)
             return
@@ -240,7 +251,7 @@ class OutputSetup:
         if info.autopilot == 3:
             wanted.append("GUID_OPTIONS")
         if wanted:
-            info.params.update(read_params(node, wanted))
+            info.params.update(read_params(node, [n for n in wanted if n not in info.params]))
         check_guided_thrust(info, self.profile)
         hover, source = hover_from_params(info, self.hover_flag)
         node.events.append(f"output {self.profile}: hover throttle {hover:.4f} from {source}")

@@ -5,10 +5,11 @@ Sequence (the lockstep path in offboard.py stays for the bundled simulator's pai
    control rate, LOCAL_POSITION_NED at min(rate, 50 Hz)) and start TIMESYNC (clock.py);
 2. pre-stream: run the control law at its fixed rate on the newest samples and stream setpoints that
    hold the mission's first point, for `prestream_s` (PX4 takes OFFBOARD only after setpoints have
-   streamed faster than 2 Hz; ArduPilot GUIDED wants them as well). Meanwhile the preflight checks:
-   a position estimate arrives, the measured stream rates reach `min_rate_fraction` of the request
-   (else refuse, exit 2; below 80 % a warning);
-3. arm only with `--arm`; otherwise wait, setpoints streaming, until the pilot arms (HEARTBEAT);
+   streamed faster than 2 Hz; ArduPilot GUIDED wants them as well). After PREFLIGHT_S the preflight
+   checks: a position estimate arrives, the measured stream rates reach `min_rate_fraction` of the
+   request (else refuse, exit 2, nothing armed; below 80 % a warning);
+3. arm only with `--arm` (then, while the pre-stream completes, the autopilot's hold mode holds the
+   vehicle); otherwise wait, setpoints streaming, until the pilot arms (HEARTBEAT);
 4. request OFFBOARD (PX4) or GUIDED (ArduPilot) without stopping the stream; when the vehicle is
    armed in that mode, the controller starts fresh and the mission clock starts;
 5. fly at the fixed rate; a geofence or tilt breach (safety.py) switches to the land mode and ends
@@ -36,6 +37,7 @@ MAV_CMD_DO_SET_MODE = 176
 POSITION_RATE_MAX_HZ = 50.0
 WARN_RATE_FRACTION = 0.8
 COMMAND_RETRY_S = 0.5
+PREFLIGHT_S = 0.5  # stream rates are measured over this much pre-stream before anything is armed
 
 
 def requested_rates(rate_hz: float) -> dict[int, float]:
@@ -227,14 +229,16 @@ class FixedRateLoop:
             raise FlightError(f"vehicle left {node.modes.offboard_name} at t={t_rel:.3f} s (mode {node.mode})")
 
     def _step_phase(self, now: float, t0: float) -> None:
-        """prestream -> arming -> switching -> mission (module docstring)."""
+        """prestream -> (arming | waiting) -> switching -> mission (module docstring). The preflight checks
+        run after PREFLIGHT_S of streaming, so that --arm arms early (an armed autopilot holds the vehicle
+        in its hold mode while the pre-stream completes)."""
         node = self.node
         if self.phase == "prestream":
-            if now - t0 < self.prestream_s or self.prestream_setpoints < 3:
+            if now - t0 < min(PREFLIGHT_S, self.prestream_s) or self.prestream_setpoints < 3:
                 return
             self.preflight(now - t0)
             if node.armed:
-                self._to_switching()
+                self.phase = "armed"
             elif self.arm:
                 self.phase = "arming"
                 self._start_command(MAV_CMD_ARM, 1.0)
@@ -243,13 +247,16 @@ class FixedRateLoop:
                 self._say("setpoints streaming; waiting for the pilot to arm (rctfc arms only with --arm)")
         elif self.phase == "waiting":
             if node.armed:
-                self._to_switching()
+                self.phase = "armed"
         elif self.phase == "arming":
             c = self._cmd
             if c.result is not None and c.result != 0:
                 raise FlightError(f"arming refused (MAV_RESULT {c.result}); see the vehicle's STATUSTEXT: "
                                   + "; ".join(node.events[-2:]))
             if c.result == 0 and node.armed:  # ACKed and confirmed by a HEARTBEAT
+                self.phase = "armed"
+        elif self.phase == "armed":
+            if now - t0 >= self.prestream_s:
                 self._to_switching()
         elif self.phase == "switching":
             c = self._cmd

@@ -8,6 +8,7 @@ protocol: an unknown name gets no answer, so a timeout means "not there"). Passi
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -17,6 +18,7 @@ MAV_AUTOPILOT_PX4 = 12
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 AUTOPILOT_NAMES = {MAV_AUTOPILOT_PX4: "PX4", MAV_AUTOPILOT_ARDUPILOTMEGA: "ArduPilot"}
 HOVER_PARAMS = {MAV_AUTOPILOT_PX4: "MPC_THR_HOVER", MAV_AUTOPILOT_ARDUPILOTMEGA: "MOT_THST_HOVER"}
+MAV_PARAM_TYPE_REAL32 = 9
 GUID_OPTIONS_THRUST_BIT = 8  # ArduPilot GUID_OPTIONS bit 3: SET_ATTITUDE_TARGET thrust is thrust, not climb rate
 
 
@@ -70,6 +72,55 @@ def read_params(node, names: list[str], timeout_s: float = 1.5, retries: int = 2
                         got[pid] = float(m.param_value)
                 node._on_other(m)
     return got
+
+
+def parse_param_sets(pairs: list[str]) -> dict[str, float]:
+    """--param-set NAME=VALUE pairs -> {NAME: value}; InputError (exit 2) on a bad pair."""
+    from rctfc.errors import InputError
+
+    out = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        name = name.strip()
+        try:
+            v = float(value)
+        except ValueError:
+            v = math.nan
+        if not sep or not name or len(name) > 16 or not math.isfinite(v):
+            raise InputError(f"--param-set {pair!r}: expected NAME=NUMBER with a parameter name of at most 16 "
+                             "characters (e.g. GUID_OPTIONS=8)")
+        out[name] = v
+    return out
+
+
+def set_params(node, values: dict[str, float], timeout_s: float = 1.5) -> None:
+    """PARAM_SET each value and check the PARAM_VALUE echo (the protocol's confirmation); a vehicle that
+    answers with another value refused it (PreflightError). Integers travel cast to float (ArduPilot's and
+    the simulator's C-cast encoding; PX4's bytewise encoding of INT32 is not supported here)."""
+    for name, value in values.items():
+        ptype = MAV_PARAM_TYPE_REAL32
+        for _ in range(3):
+            node.link.send(node.link.mav.param_set_encode(node.target_system, 1, name.encode(), value, ptype))
+            echo = _wait_param(node, name, timeout_s / 3)
+            if echo is not None:
+                if abs(echo - value) > 1e-6 * max(1.0, abs(value)):
+                    raise PreflightError(f"--param-set {name}={value:g}: the vehicle kept {name} = {echo:g}; see its "
+                                         "STATUSTEXT: " + "; ".join(node.events[-1:]))
+                node.info.params[name] = echo
+                node.events.append(f"parameter {name} set to {echo:g}")
+                break
+        else:
+            raise PreflightError(f"--param-set {name}: no PARAM_VALUE answer (no such parameter?)")
+
+
+def _wait_param(node, name: str, timeout_s: float) -> float | None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        for m in node.link.recv(0.05):
+            node._on_other(m)
+            if m.get_type() == "PARAM_VALUE" and m.param_id.rstrip("\x00") == name:
+                return float(m.param_value)
+    return None
 
 
 def hover_from_params(info: VehicleInfo, flag: float | None) -> tuple[float, str]:
