@@ -41,6 +41,7 @@ def test_dashboard_shows_state_setpoints_rotors_and_a_clean_vehicle_link(sim_fac
     assert "OFFBOARD" in text or "AUTO.LAND" in text or "AUTO" in text
     assert "POSITION_TARGET_LOCAL_NED" in text and "ACTUATOR_CONTROL_TARGET" in text
     assert "1 front" in text and "4 right" in text
+    assert "controller output rotors" in text  # from the controller's HEARTBEAT (node/output.py profile_code)
     vs = model.vehicle_stream()
     assert vs is not None and vs.seq.received > 100
     assert vs.seq.lost == 0  # loopback: the vehicle's own stream loses nothing

@@ -30,6 +30,8 @@ from rctfc.dash.records import (
 from rctfc.quat import from_euler, to_euler
 from rctfc.vehicle import VehicleParams
 
+MAV_TYPE_ONBOARD_CONTROLLER = 18
+
 ANY_SENDER = frozenset({"HEARTBEAT", "TIMESYNC"})  # handled whoever sends them
 
 class TelemetryModel:
@@ -54,6 +56,7 @@ class TelemetryModel:
         self.attitude = Attitude()
         self.rotors = Rotors()
         self.link = LinkStats()
+        self.controller_output: str | None = None  # output profile from an rctfc controller's HEARTBEAT
         self.streams: dict[tuple[int, int], StreamInfo] = {}
         self.counts: dict[str, int] = {}  # messages per type
         self._arrivals: dict[str, deque] = {}  # rx times per type within the rate window
@@ -263,6 +266,10 @@ class TelemetryModel:
         v = self.vehicle
         is_vehicle = msg.type not in NON_VEHICLE_TYPES and msg.autopilot != MAV_AUTOPILOT_INVALID
         if not is_vehicle:
+            if msg.type == MAV_TYPE_ONBOARD_CONTROLLER:  # rctfc control says its output profile here
+                from rctfc.node.output import profile_of_code
+
+                self.controller_output = profile_of_code(msg.custom_mode) or self.controller_output
             return
         if v.sysid is None or (v.compid is None and hdr.srcSystem == v.sysid):
             v.sysid, v.compid = hdr.srcSystem, hdr.srcComponent

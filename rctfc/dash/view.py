@@ -142,6 +142,9 @@ def header(m: TelemetryModel, title: str) -> Text:
         t.append("  mode ")
         t.append(v.mode, style="bold cyan")
         t.append(f" (main {(v.custom_mode >> 16) & 0xFF} sub {(v.custom_mode >> 24) & 0xFF})")
+    if m.controller_output is not None:
+        t.append("  controller output ")
+        t.append(m.controller_output, style="bold")
     t.append("\n")
     status = MAV_STATES.get(v.system_status, str(v.system_status)) if v.system_status is not None else "?"
     t.append(f"status {status}", style="bold red" if v.failsafe else "")

@@ -26,7 +26,7 @@ from rctfc.errors import FlightError, LinkError
 from rctfc.link import open_link
 from rctfc.node.flightlog import FlightLog, TrackingStats
 from rctfc.node.modes import PX4, decode, modes_for
-from rctfc.node.output import RotorsOutput
+from rctfc.node.output import RotorsOutput, profile_code
 from rctfc.node.vehicle_info import VehicleInfo, observe
 from rctfc.types import VehicleState
 
@@ -111,7 +111,8 @@ class OffboardNode:
                         "(is the simulator running? start it with: rctfc sim)")
 
     def _heartbeat(self) -> None:
-        self.link.send(self.link.mav.heartbeat_encode(MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, 0, 0, 4))
+        self.link.send(self.link.mav.heartbeat_encode(MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, 0,
+                                                      profile_code(self.output.name), 4))  # node/output.py
 
     def command(self, cmd: int, *params: float, retries: int = 3) -> int:
         """COMMAND_LONG with retries; returns the MAV_RESULT of the COMMAND_ACK."""

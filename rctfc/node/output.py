@@ -29,6 +29,17 @@ from rctfc.types import ControlOutput, RefSample, VehicleState
 from rctfc.vehicle import VehicleParams
 
 PROFILES = ("rotors", "px4-actuators", "attitude", "rates")
+# The controller's own HEARTBEAT (component 191) says its profile in custom_mode (1 + index): ground
+# stations such as `rctfc dash` show it. 0 = unknown.
+
+
+def profile_code(name: str) -> int:
+    return PROFILES.index(name) + 1 if name in PROFILES else 0
+
+
+def profile_of_code(code: int) -> str | None:
+    return PROFILES[code - 1] if 1 <= code <= len(PROFILES) else None
+
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 # ATTITUDE_TARGET_TYPEMASK bits (MAVLink common)
 MASK_BODY_RATES_IGNORE = 1 | 2 | 4
