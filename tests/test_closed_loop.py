@@ -86,9 +86,18 @@ def paper_runs(paper):
     for label, opts in (("on", {}), ("off", {"rct_enabled": False}), ("swapped_filtered", {"ref_rate": "filtered"}),
                         ("literal", literal), ("literal_off", dict(literal, rct_enabled=False)),
                         ("literal_eq16", dict(PAPER_EQ16_OPTIONS, gain_reading="literal"))):
-        c = make_controller("rct", paper.nominal, paper.control_rate_hz, **opts)
+        c = make_controller("rct", paper.nominal, paper.control_rate_hz, preset="paper", **opts)
         out[label] = run_closed_loop(paper, c, SineReference(), 30.0, t_from_s=5.0)
+    c = make_controller("rct", paper.nominal, paper.control_rate_hz)
+    out["default"] = run_closed_loop(paper, c, SineReference(), 30.0, t_from_s=5.0)
     return out
+
+
+def test_default_tracks_the_paper_scenario_within_a_centimetre(paper_runs):
+    """Issue 12 target: 3D RMS <= 0.010 m (measured 0.0088 m: 6.2 / 6.2 / 0.2 mm), no saturation."""
+    r = paper_runs["default"]
+    assert r.crashed is None and math.sqrt(sum(x * x for x in r.rms_m)) <= 0.010, r.rms_m
+    assert r.saturation_fraction == 0.0
 
 
 def test_paper_scenario_rct_on_tracks_within_a_few_cm(paper_runs):
@@ -127,7 +136,8 @@ def test_defaults_recover_from_a_step_and_an_initial_tilt_where_the_eq16_variant
     tilted = dataclasses.replace(paper, initial=InitialState(quat=from_euler(math.radians(10), math.radians(5), 0)))
     hold = SineReference(amplitude_m=(0.0, 0.0, 0.0), duration_s=15.0)
     for scen, traj in ((paper, Step()), (tilted, hold)):
-        ok = run_closed_loop(scen, make_controller("rct", paper.nominal, 1000.0), traj, 15.0, t_from_s=10.0)
+        ok = run_closed_loop(scen, make_controller("rct", paper.nominal, 1000.0, preset="paper"), traj, 15.0,
+                             t_from_s=10.0)
         assert ok.crashed is None and max(ok.max_m) < 0.05, ok.max_m
         eq16 = make_controller("rct", paper.nominal, 1000.0, **PAPER_EQ16_OPTIONS)
         bad = run_closed_loop(scen, eq16, traj, 15.0, t_from_s=10.0)
@@ -139,11 +149,11 @@ def test_stability_check_prediction_holds_in_the_nonlinear_loop(paper):
     to 250 Hz the real loop buzzes against the rotor limits, at 1 kHz it does not."""
     scen = paper.with_uncertainty(jx_kg_m2=0.5, jy_kg_m2=0.5)
     with pytest.raises(InputError):
-        make_controller("rct", paper.nominal, 250.0)
+        make_controller("rct", paper.nominal, 250.0, preset="paper")
     with pytest.warns(RuntimeWarning):
-        c250 = make_controller("rct", paper.nominal, 250.0, on_unstable="warn")
+        c250 = make_controller("rct", paper.nominal, 250.0, on_unstable="warn", preset="paper")
     r250 = run_closed_loop(scen, c250, SineReference(), 8.0, control_rate_hz=250, physics_rate_hz=1000)
-    r1k = run_closed_loop(scen, make_controller("rct", paper.nominal, 1000.0), SineReference(), 8.0)
+    r1k = run_closed_loop(scen, make_controller("rct", paper.nominal, 1000.0, preset="paper"), SineReference(), 8.0)
     late = r250.t >= 3.0
     assert np.mean(r250.saturated[late]) > 0.2
     assert np.mean(r1k.saturated[r1k.t >= 3.0]) == 0.0

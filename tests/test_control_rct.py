@@ -29,16 +29,25 @@ def test_registry_names_and_errors():
         make_controller("rct", P, 0.0)
 
 
-def test_defaults_are_the_paper_scenario_swapped():
-    cfg = RCTConfig()
+def test_paper_preset_is_the_paper_scenario_swapped():
+    cfg = RCTConfig.from_options(preset="paper")
+    assert cfg.preset == "paper" and not cfg.acc_ff and cfg.att_filter_rad_s == 0.0
     assert cfg.position_gains() == ((1.0, 1.0, 25.0), (2.0, 2.0, 10.0))  # (s+1)^2, (s+5)^2
     assert cfg.attitude_gains() == ((100.0, 100.0, 25.0), (20.0, 20.0, 10.0))  # (s+10)^2, (s+5)^2
     assert cfg.g_p == (50.0, 50.0, 50.0) and cfg.g_tau == (500.0, 500.0, 100.0)
-    lit = RCTConfig.from_options(gain_reading="literal")
+    lit = RCTConfig.from_options(gain_reading="literal", preset="paper")
     assert lit.position_gains() == ((2.0, 2.0, 10.0), (1.0, 1.0, 25.0))  # s^2 + s + 2, s^2 + 25 s + 10
     assert lit.attitude_gains() == ((20.0, 20.0, 10.0), (100.0, 100.0, 25.0))
-    c = RCTController(P, 1000.0)
+    c = RCTController(P, 1000.0, preset="paper")
     assert c.attitude.k_p == (100.0, 100.0, 25.0) and c.position.k_d == (2.0, 2.0, 10.0)
+    # the default: (s+2)^2 in x/y, g_tau = 50, reference acceleration fed forward, attitude filtered
+    d = RCTConfig()
+    assert d.position_gains() == ((4.0, 4.0, 25.0), (4.0, 4.0, 10.0)) and d.g_tau == (50.0, 50.0, 50.0)
+    assert d.acc_ff and d.att_filter_rad_s == 10.0
+    # a preset is a starting point: other options still change it, whatever their order
+    assert RCTConfig.from_options(g_p=20, preset="paper").g_p == (20.0, 20.0, 20.0)
+    with pytest.raises(InputError, match="preset = 'fast' unknown"):
+        RCTConfig.from_options(preset="fast")
 
 
 def test_option_parsing_and_validation():

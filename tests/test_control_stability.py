@@ -75,20 +75,21 @@ def test_pd_loop_alone_and_delay_state():
 
 def test_constructor_refuses_or_warns():
     p = VehicleParams()
-    make_controller("rct", p, 1000.0)  # the paper's gains at 1 kHz: fine
+    make_controller("rct", p, 1000.0, preset="paper")  # the paper's gains at 1 kHz: fine
+    make_controller("rct", p, 250.0)  # the default (g_tau = 50) at 250 Hz: fine
     with pytest.raises(InputError) as e:
-        make_controller("rct", p, 250.0)
+        make_controller("rct", p, 250.0, preset="paper")
     msg = str(e.value)
     assert "g_tau[x] = 500" in msg and "250 Hz" in msg and "on_unstable" in msg and "\n" not in msg
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
-        c = make_controller("rct", p, 250.0, on_unstable="warn")
+        c = make_controller("rct", p, 250.0, on_unstable="warn", preset="paper")
     assert any("unstable" in str(x.message) for x in w)
     assert {i.channel for i in c.stability_issues} >= {"g_tau[x]", "g_tau[y]"}
     rec = next(i.recommended_g for i in c.stability_issues if i.channel == "g_tau[x]")
-    make_controller("rct", p, 250.0, g_tau=(rec, rec, 100.0))  # the recommendation is accepted
+    make_controller("rct", p, 250.0, g_tau=(rec, rec, 100.0), preset="paper")  # the recommendation is accepted
     # RCT off: only the PD loops are checked
-    make_controller("rct", p, 250.0, rct_enabled=False)
+    make_controller("rct", p, 250.0, rct_enabled=False, preset="paper")
 
 
 def test_zoh_error_form_needs_about_515_hz_for_g_500():

@@ -165,7 +165,9 @@ def test_rate_study_at_250_hz(tmp_path: Path) -> None:
     assert set(rows) == {v[0] for v in VARIANTS}
     off = rows["RCT off"]
     assert not off["failed"] and not off["rct"]
-    for filters in ("defaults", "eq 16"):
+    shipped = rows["defaults"]
+    assert shipped["predicted_stable"] and not shipped["failed"] and shipped["rms_norm_m"] < off["rms_norm_m"] / 5.0
+    for filters in ("paper preset", "eq 16"):
         paper, rec = rows[f"{filters}, paper g_tau"], rows[f"{filters}, recommended g_tau"]
         assert paper["g_tau"] == [500.0, 500.0, 100.0]
         assert rec["predicted_stable"] and not rec["failed"], rec["reason"]

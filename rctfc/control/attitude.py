@@ -12,6 +12,7 @@ A_tau^N = J^-1 diag(l k_fw, l k_fw, k_fm k_fw), nominal.
 from __future__ import annotations
 
 from rctfc.control.rct_filter import RCTFilter
+from rctfc.control.state_filter import LowPass, RateEstimator
 from rctfc.quat import Quat, Vec3, qconj_mul
 from rctfc.vehicle import VehicleParams
 
@@ -41,6 +42,9 @@ class AttitudeControl:
         self.filters = tuple(RCTFilter(g, rate_hz, form, rct_enabled, hold) for g in g_tau)
         self.set_gains(k_p, k_d)
         self.set_gyro_ff(gyro_ff)
+        self._rate_hz = rate_hz
+        self.set_rate_filter(0.0)
+        self.set_rate_estimator(0.0)
         self.reset()
 
     # ------------------------------------------------------------------------------------ setters
@@ -56,12 +60,27 @@ class AttitudeControl:
         for f in self.filters:
             f.set_enabled(enabled)
 
+    def set_rate_filter(self, w_rad_s: float) -> None:
+        """Low-pass (rad/s, 0 = none) on the rate error e_w before the PD law and the RCT filters."""
+        self._e_w_lpf = LowPass(w_rad_s, self._rate_hz)
+
+    def set_rate_estimator(self, w_rad_s: float) -> None:
+        """Model-based estimate of the rate error e_w (RateEstimator, rad/s, 0 = the measurement)."""
+        self._e_w_est = RateEstimator(w_rad_s, self._rate_hz)
+
+    def set_input_model(self, delay_steps: int, lags_s: tuple[float, ...]) -> None:
+        """RCTFilter.set_input_model for every axis (add the rate filter's own lag, 1/w, to lags_s)."""
+        for f in self.filters:
+            f.set_input_model(delay_steps, lags_s)
+
     def set_gyro_ff(self, enabled: bool) -> None:
         self._gyro_ff = bool(enabled)
 
     def reset(self) -> None:
         for f in self.filters:
             f.reset()
+        self._e_w_lpf.reset()
+        self._e_w_est.reset()
         self.e_q: Vec3 = (0.0, 0.0, 0.0)
         self.e_w: Vec3 = (0.0, 0.0, 0.0)
         self.v: Vec3 = (0.0, 0.0, 0.0)
@@ -91,6 +110,10 @@ class AttitudeControl:
             f0x += c[0] * wy * wz
             f0y += c[1] * wz * wx
             f0z += c[2] * wx * wy
+        if self._e_w_lpf.w_rad_s > 0.0:
+            wx_e, wy_e, wz_e = self._e_w_lpf.update(wx_e, wy_e, wz_e)
+        if self._e_w_est.w_rad_s > 0.0:
+            wx_e, wy_e, wz_e = self._e_w_est.update((wx_e, wy_e, wz_e), _acc_pred(self.filters))
         fx, fy, fz = self.filters
         vx = fx.update(eqx, wx_e)  # eq (31)
         vy = fy.update(eqy, wy_e)
@@ -128,3 +151,9 @@ def _mul(m: tuple[float, ...], v: Vec3) -> Vec3:
         m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
         m[6] * v[0] + m[7] * v[1] + m[8] * v[2],
     )
+
+
+def _acc_pred(filters) -> Vec3:  # noqa: ANN001
+    """w - v of the last period per axis: the applied model acceleration plus the RCT's Delta estimate."""
+    a, b, c = filters
+    return (a.applied_w - a.v, b.applied_w - b.v, c.applied_w - c.v)

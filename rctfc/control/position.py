@@ -14,6 +14,7 @@ actually applied (after the tilt limit and the rotor clipping): see set_applied(
 from __future__ import annotations
 
 from rctfc.control.rct_filter import RCTFilter
+from rctfc.control.state_filter import LowPass, RateEstimator
 from rctfc.quat import Quat, Vec3
 from rctfc.types import RefSample
 from rctfc.vehicle import VehicleParams
@@ -52,6 +53,9 @@ class PositionControl:
         if xy_model not in ("reference", "measured"):
             raise ValueError(f"xy_model {xy_model!r} unknown (allowed: reference, measured)")
         self._xy_measured = xy_model == "measured"
+        self._rate_hz = rate_hz
+        self.set_rate_filter(0.0)
+        self.set_rate_estimator(0.0)
         self.reset()
 
     # ------------------------------------------------------------------------------------ setters
@@ -67,6 +71,19 @@ class PositionControl:
         for f in self.filters:
             f.set_enabled(enabled)
 
+    def set_rate_filter(self, w_rad_s: float) -> None:
+        """Low-pass (rad/s, 0 = none) on the velocity error e' before the PD law and the RCT filters."""
+        self._e_rate_lpf = LowPass(w_rad_s, self._rate_hz)
+
+    def set_rate_estimator(self, w_rad_s: float) -> None:
+        """Model-based estimate of the velocity error e' (RateEstimator, rad/s, 0 = the measurement)."""
+        self._e_rate_est = RateEstimator(w_rad_s, self._rate_hz)
+
+    def set_input_model(self, delay_steps: int, lags_s: tuple[float, ...]) -> None:
+        """RCTFilter.set_input_model for every channel (add the rate filter's own lag, 1/w, to lags_s)."""
+        for f in self.filters:
+            f.set_input_model(delay_steps, lags_s)
+
     def set_feedforward(self, gravity: bool, reference_acc: bool) -> None:
         self._gravity_ff, self._acc_ff = bool(gravity), bool(reference_acc)
 
@@ -78,6 +95,8 @@ class PositionControl:
     def reset(self) -> None:
         for f in self.filters:
             f.reset()
+        self._e_rate_lpf.reset()
+        self._e_rate_est.reset()
         self.e: Vec3 = (0.0, 0.0, 0.0)
         self.v: Vec3 = (0.0, 0.0, 0.0)
         self.u1 = 0.0
@@ -91,6 +110,10 @@ class PositionControl:
         rp, rv = ref.pos, ref.vel
         ex, ey, ez = pos[0] - rp[0], pos[1] - rp[1], pos[2] - rp[2]
         edx, edy, edz = vel[0] - rv[0], vel[1] - rv[1], vel[2] - rv[2]
+        if self._e_rate_lpf.w_rad_s > 0.0:
+            edx, edy, edz = self._e_rate_lpf.update(edx, edy, edz)
+        if self._e_rate_est.w_rad_s > 0.0:
+            edx, edy, edz = self._e_rate_est.update((edx, edy, edz), _acc_pred(self.filters))
         fx, fy, fz = self.filters
         vx = fx.update(ex, edx)  # eq (27)
         vy = fy.update(ey, edy)
@@ -132,3 +155,9 @@ class PositionControl:
         fx.set_applied(f0x - a_f_t * up1)  # eq (25)
         fy.set_applied(f0y - a_f_t * up2)
         fz.set_applied(f0z - self._a_z * (1.0 - 2.0 * (qx * qx + qy * qy)) * u1)  # eq (12)
+
+
+def _acc_pred(filters) -> Vec3:  # noqa: ANN001
+    """w - v of the last period per axis: the applied model acceleration plus the RCT's Delta estimate."""
+    a, b, c = filters
+    return (a.applied_w - a.v, b.applied_w - b.v, c.applied_w - c.v)

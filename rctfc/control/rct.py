@@ -27,6 +27,7 @@ from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
 from rctfc.control.rct_config import RCTConfig
 from rctfc.control.stability import ChannelIssue, LoopModel, check_channels
+from rctfc.control.state_filter import AttitudeFilter, LowPass
 from rctfc.errors import InputError
 from rctfc.types import ControlOutput, RefSample, VehicleState
 from rctfc.vehicle import VehicleParams
@@ -65,6 +66,15 @@ class RCTController:
             rct_enabled=cfg.rct_enabled, gyro_ff=cfg.gyro_ff,
         )
         self.mixer = Mixer(nominal, cfg.mixer)
+        self.att_filter = AttitudeFilter(rate, cfg.att_filter_rad_s)
+        self.cmd_filter = LowPass(cfg.cmd_filter_rad_s, rate)
+        delay = round(cfg.model_delay_s * rate)
+        self.position.set_rate_filter(cfg.vel_err_filter_rad_s)
+        self.position.set_input_model(delay, (cfg.model_motor_tau_s, _lag_s(cfg.vel_err_filter_rad_s)))
+        self.position.set_rate_estimator(cfg.vel_err_estimator_rad_s)
+        self.attitude.set_rate_estimator(cfg.rate_err_estimator_rad_s)
+        self.attitude.set_rate_filter(cfg.rate_err_filter_rad_s)
+        self.attitude.set_input_model(delay, (cfg.model_motor_tau_s, _lag_s(cfg.rate_err_filter_rad_s)))
 
     @staticmethod
     def _check_stability(cfg: RCTConfig, rate: float) -> list[ChannelIssue]:
@@ -97,6 +107,8 @@ class RCTController:
         self.attitude.set_rct_enabled(enabled)
 
     def reset(self) -> None:
+        self.att_filter.reset()
+        self.cmd_filter.reset()
         self.position.reset()
         self.desired.reset()
         self.desired_rate.reset()
@@ -105,9 +117,12 @@ class RCTController:
 
     # ----------------------------------------------------------------------------------- update
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
+        state = self.att_filter.update(state)
         q = state.quat
         pos = self.position
         u1, f_t, up1, up2 = pos.update(state.pos_ned_m, state.vel_ned_m_s, q, ref)
+        if self.cmd_filter.w_rad_s > 0.0:
+            u1, up1, up2 = self.cmd_filter.update(u1, up1, up2)
         des = self.desired
         q_r = des.update(up1, up2)
         w_r, w_r_dot = self.desired_rate.update(q_r, ref.acc, ref.jerk, ref.snap)
@@ -127,3 +142,8 @@ class RCTController:
             "sat_count": float(mix.saturation_count),
         }
         return ControlOutput(c, mix.saturated, f_t, q_r, extra)
+
+
+def _lag_s(w_rad_s: float) -> float:
+    """Time constant (s) of a first-order low-pass of bandwidth w (0 = none)."""
+    return 1.0 / w_rad_s if w_rad_s > 0.0 else 0.0

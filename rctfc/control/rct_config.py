@@ -24,6 +24,17 @@ XY_MODELS = ("reference", "measured")
 ON_UNSTABLE = ("error", "warn")
 MIXER_MODES = ("clip", "prioritized")
 STAGES = ("all", "position")
+PRESETS: dict[str, dict[str, Any]] = {
+    # the defaults: accurate and quiet under real sensing (docs/rct_controller.md, issue 12)
+    "default": {},
+    # section 4 of the paper as this project reproduced it before issue 12 (the README's "RCT on" row of
+    # the paper reproduction): the paper's gains and bandwidths, no reference feed-forward, no filters
+    "paper": {
+        "pos_kp": (2.0, 2.0, 10.0), "pos_kd": (1.0, 1.0, 25.0), "g_tau": (500.0, 500.0, 100.0),
+        "acc_ff": False, "vel_err_filter_rad_s": 0.0, "rate_err_filter_rad_s": 0.0, "att_filter_rad_s": 0.0,
+        "cmd_filter_rad_s": 0.0, "vel_err_estimator_rad_s": 0.0, "rate_err_estimator_rad_s": 0.0,
+    },
+}
 
 
 # The realisation closest to the paper's text: eq (16) from the error alone, q^r in the x/y model,
@@ -31,6 +42,8 @@ STAGES = ("all", "position")
 PAPER_EQ16_OPTIONS: dict[str, str] = {
     "rct_form": "error", "xy_model": "reference", "ref_rate": "zero", "mixer": "clip",
 }
+PRESETS["paper_eq16"] = {**PRESETS["paper"], **PAPER_EQ16_OPTIONS}
+PRESET_NAMES = tuple(PRESETS)
 
 
 def _f(default: Any, help_text: str, choices: tuple[str, ...] = ()) -> Any:
@@ -41,6 +54,13 @@ def _f(default: Any, help_text: str, choices: tuple[str, ...] = ()) -> Any:
 class RCTConfig:
     """All options of RCTController. Gains are named as printed in section 4 of the paper."""
 
+    preset: str = _f(
+        "default",
+        "starting point the other options change: 'default' (accurate and quiet under noise, delay and lag), "
+        "'paper' (section 4's gains and bandwidths, no feed-forward or filters: the paper reproduction), "
+        "'paper_eq16' (paper + the literal eq 16 realisation, PAPER_EQ16_OPTIONS)",
+        PRESET_NAMES,
+    )
     gain_reading: str = _f(
         "swapped",
         "how to read section 4's k^p/k^d: 'swapped' (default) multiplies the position error by the printed "
@@ -48,12 +68,21 @@ class RCTConfig:
         "are written (docs/DESIGN.md#d1-gain-reading)",
         GAIN_READINGS,
     )
-    pos_kp: Vec3 = _f((2.0, 2.0, 10.0), "printed k^p_p1, k^p_p2, k^p_p3 (x, y, z)")
-    pos_kd: Vec3 = _f((1.0, 1.0, 25.0), "printed k^d_p1, k^d_p2, k^d_p3 (x, y, z)")
+    pos_kp: Vec3 = _f(
+        (4.0, 4.0, 10.0),
+        "printed k^p_p1, k^p_p2, k^p_p3 (x, y, z; swapped reading: the velocity-error gain); paper: 2, 2, 10",
+    )
+    pos_kd: Vec3 = _f(
+        (4.0, 4.0, 25.0),
+        "printed k^d_p1, k^d_p2, k^d_p3 (swapped: the position-error gain); default (s+2)^2 in x/y, paper 1, 1, 25",
+    )
     att_kp: Vec3 = _f((20.0, 20.0, 10.0), "printed k^p_tau (roll, pitch, yaw)")
     att_kd: Vec3 = _f((100.0, 100.0, 25.0), "printed k^d_tau (roll, pitch, yaw)")
     g_p: Vec3 = _f((50.0, 50.0, 50.0), "RCT filter bandwidths g_p1, g_p2, g_p3 (rad/s), eqs 15, 27")
-    g_tau: Vec3 = _f((500.0, 500.0, 100.0), "RCT filter bandwidths g_tau x, y, z (rad/s), eq 31")
+    g_tau: Vec3 = _f(
+        (50.0, 50.0, 50.0),
+        "RCT filter bandwidths g_tau x, y, z (rad/s), eq 31; paper 500, 500, 100 (needs exact, undelayed state)",
+    )
     rct_enabled: bool = _f(True, "robust compensators on (False: v = 0, the paper's 'without RCT')")
     rct_form: str = _f(
         "rate",
@@ -70,7 +99,7 @@ class RCTConfig:
         RCT_HOLDS,
     )
     gravity_ff: bool = _f(True, "feed nominal gravity forward in eq 13 (docs/DESIGN.md#d3-gravity-feed-forward)")
-    acc_ff: bool = _f(False, "feed the reference acceleration forward in eqs 13, 26 (extension)")
+    acc_ff: bool = _f(True, "feed the reference acceleration forward in eqs 13, 26 (extension; paper: false)")
     gyro_ff: bool = _f(False, "feed the gyroscopic term J^-1 w x J w forward in eq 29 (extension)")
     ref_rate: str = _f(
         "feedforward",
@@ -97,6 +126,24 @@ class RCTConfig:
         "thrust and yaw)",
         MIXER_MODES,
     )
+    vel_err_filter_rad_s: float = _f(
+        0.0, "low-pass (rad/s, 0 = none) on the velocity error e' of the position channels (D-term filter)")
+    rate_err_filter_rad_s: float = _f(
+        0.0, "low-pass (rad/s, 0 = none) on the rate error e_w of the attitude channels (gyro/D-term filter)")
+    cmd_filter_rad_s: float = _f(
+        0.0, "low-pass (rad/s, 0 = none) on the position loop's outputs u1, u_p1, u_p2 before the desired attitude "
+        "and the mixer: keeps the position loop's sensor noise out of the attitude loop")
+    vel_err_estimator_rad_s: float = _f(
+        0.0, "model-based estimate of the velocity error e' (state_filter.RateEstimator; rad/s, 0 = measured): "
+        "predicted with the applied input and the RCT's Delta estimate, corrected at this rate")
+    rate_err_estimator_rad_s: float = _f(
+        0.0, "the same for the attitude rate error e_w (rad/s, 0 = measured)")
+    att_filter_rad_s: float = _f(
+        10.0, "complementary attitude filter bandwidth (rad/s, 0 = raw attitude): gyro-propagated, pulled to the "
+        "measured attitude at this rate")
+    model_delay_s: float = _f(
+        0.0, "round-trip transport delay (s, sensor + actuator) the RCT filters' input model assumes")
+    model_motor_tau_s: float = _f(0.0, "motor lag (s) the RCT filters' input model assumes")
     tilt_max_deg: float = _f(35.0, "limit on the desired tilt from u_p1, u_p2 (deg); not in the paper")
     r33_floor: float = _f(0.5, "floor on (1-2q1^2-2q2^2) in eq 13 (cos of 60 deg); not in the paper")
     on_unstable: str = _f(
@@ -138,7 +185,12 @@ class RCTConfig:
         unknown = sorted(set(options) - set(names))
         if unknown:
             raise InputError(f"rct: unknown option {unknown[0]!r} (allowed: {', '.join(names)})")
-        cfg = replace(base or cls(), **{k: _coerce(k, v) for k, v in options.items()})
+        if "preset" in options:
+            preset = str(options["preset"])
+            if preset not in PRESETS:
+                raise InputError(f"rct: option preset = {preset!r} unknown (allowed: {', '.join(PRESET_NAMES)})")
+            base = replace(base or cls(), preset=preset, **PRESETS[preset])
+        cfg = replace(base or cls(), **{k: _coerce(k, v) for k, v in options.items() if k != "preset"})
         cfg.validate()
         return cfg
 
@@ -152,6 +204,13 @@ class RCTConfig:
             v = getattr(self, name)
             if len(v) != 3 or not all(math.isfinite(x) and x > 0.0 for x in v):
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 3 finite numbers > 0)")
+        for name in ("vel_err_filter_rad_s", "rate_err_filter_rad_s", "att_filter_rad_s", "cmd_filter_rad_s",
+                     "vel_err_estimator_rad_s", "rate_err_estimator_rad_s",
+                     "model_delay_s",
+                     "model_motor_tau_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0.0 <= v <= 1e4):
+                raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 <= x <= 10000)")
         if not (math.isfinite(self.ref_rate_tau_s) and self.ref_rate_tau_s > 0.0):
             raise InputError(f"rct: option ref_rate_tau_s = {self.ref_rate_tau_s!r} invalid (allowed: > 0 s)")
         if not 0.0 < self.tilt_max_deg < 90.0:

@@ -28,6 +28,7 @@ samples, which is exact for e' of a double integrator under ZOH. Discrete-time l
 from __future__ import annotations
 
 import math
+from collections import deque
 
 FORMS = ("rate", "error")
 HOLDS = ("zoh", "foh")
@@ -51,6 +52,7 @@ class RCTFilter:
         self._rate_form = form == "rate"
         self._enabled = bool(enabled)
         self.set_bandwidth(g_rad_s)
+        self.set_input_model()
         self.reset()
 
     # ------------------------------------------------------------------------------------ setters
@@ -75,6 +77,19 @@ class RCTFilter:
         else:
             self._m1, self._m2, self._n1, self._n2 = self._b1, self._b2, 0.0, 0.0
 
+    def set_input_model(self, delay_steps: int = 0, lags_s: tuple[float, ...] = ()) -> None:
+        """What happens to the applied input before it shows in the measured e'': `delay_steps` periods of
+        transport delay (actuator + sensor) and first-order lags (s; motor lag, the rate-error low-pass),
+        each discretised exactly for a held input. w passes through the same before the filter chain, so
+        Delta = e'' - w is estimated like with like (a disturbance observer with the nominal actuator and
+        sensing model). Default: none (the paper's model). Resets the filter."""
+        if delay_steps < 0 or any(not (math.isfinite(t) and t >= 0.0) for t in lags_s):
+            raise ValueError(f"input model needs delay_steps >= 0 and lags >= 0 s, got {delay_steps}, {lags_s}")
+        self.delay_steps = int(delay_steps)
+        self.lags_s = tuple(float(t) for t in lags_s if t > 0.0)
+        self._lag_a = tuple(math.exp(-self._dt / t) for t in self.lags_s)
+        self.reset()
+
     def set_enabled(self, enabled: bool) -> None:
         """RCT on/off (off: v = 0, the paper's comparison). Switching on starts from a fresh state."""
         if enabled and not self._enabled:
@@ -90,23 +105,47 @@ class RCTFilter:
         self._r1 = self._r2 = 0.0  # chain on e' (form rate) or e (form error)
         self._x = 0.0  # last measurement fed to the second chain
         self._w = 0.0  # last applied model acceleration
+        self._delay: deque[float] | None = None  # input model: transport delay line, then lags
+        self._lag_y: list[float] = []
         self._primed = False
         self.v = 0.0  # last output
+
+    @property
+    def applied_w(self) -> float:
+        """The applied model acceleration given by set_applied (last period)."""
+        return self._w
 
     def set_applied(self, w: float) -> None:
         """Nominal-model error acceleration for the input applied this cycle (held over the period)."""
         self._w = w
 
     # ------------------------------------------------------------------------------------- update
+    def _model(self, w: float) -> float:
+        """The applied input as it shows in the measurement (input model of set_input_model)."""
+        if self.delay_steps:
+            if self._delay is None:
+                self._delay = deque([w] * self.delay_steps)
+            self._delay.append(w)
+            w = self._delay.popleft()
+        lag_y = self._lag_y
+        if not lag_y:
+            lag_y.extend([w] * len(self._lag_a))
+        for i, a in enumerate(self._lag_a):
+            lag_y[i] = w = a * lag_y[i] + (1.0 - a) * w
+        return w
+
     def update(self, e: float, e_rate: float) -> float:
         """Advance one period (inputs of the previous cycle, zero-order hold) and return v_k."""
         if not self._enabled:
+            self.v = 0.0
             return 0.0
         x = e_rate if self._rate_form else e
         a = self._a
         if self._primed:
             c21 = self._c21
             w, xp, w1, r1 = self._w, self._x, self._w1, self._r1
+            if self.delay_steps or self._lag_a:
+                w = self._model(w)
             self._w1 = a * w1 + self._b1 * w
             self._w2 = c21 * w1 + a * self._w2 + self._b2 * w
             self._r1 = a * r1 + self._m1 * xp + self._n1 * x

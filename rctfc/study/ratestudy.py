@@ -1,15 +1,16 @@
 """Control rate vs RCT gains on the paper scenario: does the paper's g_tau survive lower control rates?
 
 For each control rate (physics stays at the scenario's 1 kHz, the command held over each control period)
-the paper scenario is flown by RCT in two configurations of its filters,
-  - "defaults": the controller as shipped (RCTConfig defaults),
+the paper scenario is flown by the RCT as shipped ("defaults": RCTConfig defaults, g_tau = 50), and in two
+configurations of the paper's preset,
+  - "paper preset": section 4's gains with this project's robust realisation (preset=paper),
   - "eq 16": the paper as written (docs/DESIGN.md#d9-rate-and-delay): the error-form filter of eq 16
     (rct_form=error), w_b^r = 0, the x/y nominal model on q^r,
 each with
   - "paper g_tau": section 4's gains, g_tau = (500, 500, 100), forced to fly (on_unstable=warn);
   - "recommended g_tau": every g_tau axis the controller's discrete stability check (stability.py)
     flags as unstable at that rate replaced by the g it recommends (the others kept);
-and "RCT off" (the same PD loops without compensators) as the floor to compare with.
+and "RCT off" (the paper preset's PD loops without compensators) as the floor to compare with.
 Each row records what the linear check predicted (the controller's stability issues) and what the full
 nonlinear loop did (RMS / max error, crash or divergence): a row *fails* as in study/common.py.
 
@@ -31,14 +32,16 @@ from rctfc.study.figures import rate_study_figure
 RATES_HZ = (1000, 500, 250)
 CHATTER_STEP = 0.01  # cmd step RMS (c_i units per control step) above which the rotors chatter
 CHATTER_SAT = 0.1  # fraction of the flight with saturated rotors that marks a saturated limit cycle
-EQ16 = {"rct_form": "error", "ref_rate": "zero", "xy_model": "reference"}
-# (label, filter options, g_tau choice: "paper" | "recommended" | None = RCT off)
+EQ16 = {"preset": "paper", "rct_form": "error", "ref_rate": "zero", "xy_model": "reference"}
+PAPER = {"preset": "paper"}
+# (label, options, g_tau choice: "shipped" (the options' own) | "paper" | "recommended" | None = RCT off)
 VARIANTS: tuple[tuple[str, dict[str, Any], str | None], ...] = (
-    ("defaults, paper g_tau", {}, "paper"),
-    ("defaults, recommended g_tau", {}, "recommended"),
+    ("defaults", {}, "shipped"),
+    ("paper preset, paper g_tau", PAPER, "paper"),
+    ("paper preset, recommended g_tau", PAPER, "recommended"),
     ("eq 16, paper g_tau", EQ16, "paper"),
     ("eq 16, recommended g_tau", EQ16, "recommended"),
-    ("RCT off", {"rct_enabled": False}, None),
+    ("RCT off", {"preset": "paper", "rct_enabled": False}, None),  # the paper's PD loops alone
 )
 
 
@@ -65,9 +68,10 @@ def recommended_g_tau(nominal: Any, rate_hz: int, g_tau: tuple[float, float, flo
 
 def plan(nominal: Any, rates: tuple[int, ...] = RATES_HZ) -> list[dict[str, Any]]:
     """The rows to fly: rate, variant, controller options, the predicted issues."""
-    from rctfc.control import RCTConfig
+    from rctfc.control.rct_config import PRESETS, RCTConfig
 
-    paper = tuple(RCTConfig().g_tau)
+    paper = tuple(PRESETS["paper"]["g_tau"])
+    shipped = tuple(RCTConfig().g_tau)
     rows = []
     for rate in rates:
         for label, base, gains in VARIANTS:
@@ -77,11 +81,11 @@ def plan(nominal: Any, rates: tuple[int, ...] = RATES_HZ) -> list[dict[str, Any]
             elif gains == "recommended":
                 opts.update(g_tau=recommended_g_tau(nominal, rate, paper, **base))
             else:
-                opts.update(on_unstable="warn")
+                opts.update(on_unstable="warn")  # shipped or RCT off: flown whatever the check says
             issues = stability_issues(nominal, rate, **{k: v for k, v in opts.items() if k != "on_unstable"})
             rows.append({
                 "rate_hz": rate, "variant": label, "options": opts, "rct": gains is not None,
-                "g_tau": list(opts.get("g_tau", paper)),
+                "g_tau": list(opts.get("g_tau", shipped if gains == "shipped" else paper)),
                 "predicted_stable": not issues,
                 "predicted_issues": [i.describe() for i in issues],
             })
@@ -147,8 +151,9 @@ def markdown(result: dict[str, Any]) -> str:
         "",
         f"Scenario `{c['scenario']}` (true plant 1.4x, the paper's disturbances), mission `{c['mission']}`, "
         f"{c['duration_s']:g} s, physics {c['physics_rate_hz']} Hz, command held over each control period "
-        f"(no extra delay), metrics over t >= {c['metrics_from_s']:g} s. 'defaults' = the RCT as shipped; 'eq 16' = "
-        "the paper as written (error-form filter of eq 16, w_b^r = 0, x/y model on q^r). 'recommended' replaces "
+        f"(no extra delay), metrics over t >= {c['metrics_from_s']:g} s. 'defaults' = the RCT as shipped; "
+        "'paper preset' = section 4's gains (preset=paper); 'eq 16' = the paper as written (error-form filter "
+        "of eq 16, w_b^r = 0, x/y model on q^r). 'recommended' replaces "
         "each g_tau axis the controller's check flags by the g it recommends. 'predicted' is that discrete "
         "stability check (true/nominal input gain 0.5..2); 'flown' is the full nonlinear loop, the controller seeing "
         + ("the state rounded to float32 as over MAVLink" if c.get("float32_state", True) else
