@@ -91,7 +91,7 @@ def test_tracking_error_rms_and_max_match_the_sent_trajectory():
     out = text_of(model)
     assert f"{tr.err[0]:+8.3f}" in out and f"{tr.pos[2]:+8.3f}" in out
     assert f"{tr.rms_norm():8.3f}" in out
-    assert f"statistics over {tr.n} samples" in out
+    assert f"rms/max over all {tr.n} samples" in out  # no mission window from a controller here
 
 
 def test_reference_is_brought_to_the_time_of_the_position_sample():

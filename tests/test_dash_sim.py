@@ -46,3 +46,8 @@ def test_dashboard_shows_state_setpoints_rotors_and_a_clean_vehicle_link(sim_fac
     assert vs is not None and vs.seq.received > 100
     assert vs.seq.lost == 0  # loopback: the vehicle's own stream loses nothing
     assert model.tracking.n > 10  # errors computed against the forwarded reference
+    # what the controller streams for ground stations (issue 14.5): attitude setpoint, mission, loop health
+    assert model.attitude.q_ref is not None and model.attitude.error_angle_rad() is not None
+    assert model.mission.duration_s == 4.0 and model.mission.window() is not None
+    assert model.loop.rate_hz is not None and model.loop.rate_hz > 0 and model.loop.slow_cycles is not None
+    assert "rms/max over the mission window" in text and "cycles/s" in text

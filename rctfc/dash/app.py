@@ -20,7 +20,6 @@ from rctfc.vehicle import VehicleParams
 
 HEARTBEAT_PERIOD_S = 1.0
 TIMESYNC_PERIOD_S = 1.0
-COMPACT_BELOW_ROWS = 50  # terminals shorter than this get the compact view
 
 
 def run_loop(source: MavSource, model: TelemetryModel, *, duration_s: float | None = None,
@@ -93,7 +92,7 @@ def run_dashboard(url: str, stop_event: threading.Event | None = None, *, consol
             on_open(source, model)
         if console.is_terminal:
             def frame() -> DashboardView:
-                return render(model, title, compact=console.height < COMPACT_BELOW_ROWS)
+                return render(model, title, height=console.height)  # fits the terminal by priority
 
             with Live(frame(), console=console, auto_refresh=False, transient=False) as live:
                 run_loop(source, model, duration_s=seconds, stop_event=stop_event, heartbeat=heartbeat,

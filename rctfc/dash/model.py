@@ -21,6 +21,8 @@ from rctfc.dash.records import (
     VEL_IGNORE_MASK,
     Attitude,
     LinkStats,
+    LoopHealth,
+    MissionProgress,
     Rotors,
     StreamInfo,
     Tracking,
@@ -39,7 +41,8 @@ class TelemetryModel:
 
     def __init__(self, *, sysid: int | None = None, stale_s: float = 2.0, params: VehicleParams | None = None,
                  sat_margin: float = 0.005, history_s: float = 10.0, history_bins: int = 30,
-                 rate_window_s: float = 2.0, ref_max_age_s: float = 1.0) -> None:
+                 rate_window_s: float = 2.0, ref_max_age_s: float = 1.0, track_points: int = 600,
+                 track_dt_s: float = 0.1, recent_samples: int = 2000) -> None:
         p = params or VehicleParams()
         self.stale_s = stale_s
         self.rotor_floor = p.w2_min / p.w2_max  # command at the w_min floor
@@ -57,6 +60,15 @@ class TelemetryModel:
         self.rotors = Rotors()
         self.link = LinkStats()
         self.controller_output: str | None = None  # output profile from an rctfc controller's HEARTBEAT
+        self.mission = MissionProgress()
+        self.loop = LoopHealth()
+        # Every other NAMED_VALUE_FLOAT by name: (value, vehicle time s, rx wall s). A place for figures other
+        # components publish (link counters, late steps, round trips, output profile...); the view lists them.
+        self.named: dict[str, tuple[float, float | None, float]] = {}
+        self.track: deque = deque(maxlen=track_points)  # (north m, east m, ref north, ref east), every track_dt_s
+        self.track_dt_s = track_dt_s
+        self._track_next_s = -math.inf
+        self._recent: deque = deque(maxlen=recent_samples)  # (vehicle t, error) before the mission window is known
         self.streams: dict[tuple[int, int], StreamInfo] = {}
         self.counts: dict[str, int] = {}  # messages per type
         self._arrivals: dict[str, deque] = {}  # rx times per type within the rate window
@@ -76,6 +88,7 @@ class TelemetryModel:
             "TIMESYNC": self._timesync,
             "SYSTEM_TIME": self._vehicle_time_only,
             "EXTENDED_SYS_STATE": self._extended_sys_state,
+            "NAMED_VALUE_FLOAT": self._named_value,
         }
 
     # ---- input -------------------------------------------------------------------------------------
@@ -258,6 +271,9 @@ class TelemetryModel:
                                  ref_t_s=None, ref_rx_s=old.ref_rx_s)
         self.rotors.samples = self.rotors.saturated_samples = 0
         self.rotors.rotor_sat = [0, 0, 0, 0]
+        self.mission = MissionProgress()
+        self._recent.clear()
+        self.track.clear()
 
     def _heartbeat(self, msg: Any, now_s: float) -> None:
         hdr = msg.get_header()
@@ -312,6 +328,23 @@ class TelemetryModel:
         if not math.isfinite(n):
             return
         tr.err, tr.err_norm = e, n
+        self._add_track(t, pos, rp)
+        self._add_history(t, n)
+        window = self.mission.window()
+        if window is None:  # no mission window (yet): every sample counts, and is kept for a replay
+            self._recent.append((t, e))
+            self._add_error(t, e, n)
+        elif window[0] - 1e-9 <= t <= window[1] + 1e-9:
+            self._add_error(t, e, n)
+
+    def _add_track(self, t: float, pos, rp) -> None:  # noqa: ANN001
+        if t >= self._track_next_s or t < self._track_next_s - 2 * self.track_dt_s:
+            self._track_next_s = t + self.track_dt_s
+            self.track.append((pos[0], pos[1], rp[0], rp[1]))
+
+    def _add_error(self, t: float, e: tuple[float, float, float], n: float) -> None:
+        """One error sample into the statistics (RMS, max, history): the mission's metrics window only."""
+        tr = self.tracking
         if tr.n == 0:
             tr.since_t_s = t
         tr.n += 1
@@ -323,6 +356,10 @@ class TelemetryModel:
         tr.sumsq_norm += n * n
         if n > tr.max_norm:
             tr.max_norm = n
+
+    def _add_history(self, t: float, n: float) -> None:
+        """The |e| sparkline: max error norm per bin over the last history_s, every sample."""
+        tr = self.tracking
         b = int(t // self.bin_s)
         h = tr.history
         if h and h[-1][0] == b:
@@ -332,6 +369,40 @@ class TelemetryModel:
             h.append([b, n])
             while h and h[0][0] <= b - self.history_bins:
                 h.popleft()
+
+    def _named_value(self, msg: Any, now_s: float) -> None:
+        name = msg.name if isinstance(msg.name, str) else bytes(msg.name).decode("ascii", "replace")
+        name = name.rstrip("\x00")
+        value = float(msg.value)
+        t = msg.time_boot_ms * 1e-3
+        mi, lp = self.mission, self.loop
+        if name in ("mis_t", "mis_dur", "met_from"):
+            known = mi.window() is not None
+            if name == "mis_t":
+                mi.t_s, mi.rx_s, mi.start_vehicle_s = value, now_s, t - value
+            elif name == "mis_dur":
+                mi.duration_s = value
+            else:
+                mi.metrics_from_s = value
+            if not known and mi.window() is not None:
+                self._replay_recent()
+        elif name == "loop_hz":
+            lp.rate_hz, lp.rx_s = value, now_s
+        elif name == "slow_cyc":
+            lp.slow_cycles, lp.rx_s = int(value), now_s
+        else:
+            self.named[name] = (value, t, now_s)
+
+    def _replay_recent(self) -> None:
+        """The mission window just became known: the statistics restart over it, from the kept samples."""
+        lo, hi = self.mission.window()
+        tr = self.tracking
+        tr.n, tr.sumsq, tr.sumsq_norm, tr.max_abs, tr.max_norm = 0, [0.0, 0.0, 0.0], 0.0, [0.0, 0.0, 0.0], 0.0
+        tr.since_t_s = None
+        for t, e in self._recent:
+            if lo - 1e-9 <= t <= hi + 1e-9:
+                self._add_error(t, e, norm3(e))
+        self._recent.clear()
 
     def _position_target(self, msg: Any, now_s: float) -> None:
         if msg.type_mask & POS_IGNORE_MASK:

@@ -189,3 +189,31 @@ class LinkStats:
     timesync_rtt_s: float | None = None
     timesync_rx_s: float | None = None
     timesync_pending: dict = field(default_factory=dict)  # ts1 -> rx/tx time of the request
+
+
+@dataclass
+class MissionProgress:
+    """From the controller's NAMED_VALUE_FLOATs (rctfc control): mission time, its end and the metrics start,
+    all mission seconds; start_vehicle_s = vehicle time (time_boot_ms) of mission t = 0."""
+
+    t_s: float | None = None
+    duration_s: float | None = None
+    metrics_from_s: float | None = None
+    start_vehicle_s: float | None = None
+    rx_s: float | None = None
+
+    def window(self) -> tuple[float, float] | None:
+        """The metrics window in vehicle time, once known (the flight summary's window)."""
+        if self.start_vehicle_s is None or self.duration_s is None or self.metrics_from_s is None:
+            return None
+        return self.start_vehicle_s + self.metrics_from_s, self.start_vehicle_s + self.duration_s
+
+
+@dataclass
+class LoopHealth:
+    """The controller's loop: control cycles per wall second and slow cycles (computation longer than the
+    control period), from its NAMED_VALUE_FLOATs; telemetry age is the dashboard's own (age of the state)."""
+
+    rate_hz: float | None = None
+    slow_cycles: int | None = None
+    rx_s: float | None = None

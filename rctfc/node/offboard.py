@@ -39,6 +39,8 @@ PX4_MAIN_OFFBOARD = 6
 PX4_AUTO_LAND = (4, 6)
 FRAME_LOCAL_NED = 1
 PROGRESS_PERIOD_S = 0.2  # mission time between progress callbacks
+HEALTH_RATE_HZ = 5.0  # mission and loop-health NAMED_VALUE_FLOATs for ground stations, mission time
+ATTITUDE_TARGET_RATES_IGNORED = 0b111  # ATTITUDE_TARGET_TYPEMASK: body roll, pitch and yaw rates not given
 
 
 @dataclass
@@ -88,6 +90,10 @@ class OffboardNode:
         self._sp_period_ms = 1000.0 / cfg.setpoint_rate_hz
         self._next_sp_ms = 0.0
         self._next_progress_s = 0.0
+        self.slow_cycles = 0  # cycles whose computation took longer than the control period
+        self._period_s = 1.0 / cfg.rate_hz if cfg.rate_hz else math.inf
+        self._next_health_s = 0.0
+        self._health_mark = (0.0, 0)  # (wall s, cycles) at the last loop-health message
 
     # --- connection ------------------------------------------------------------------------------
     def connect(self) -> None:
@@ -225,6 +231,7 @@ class OffboardNode:
     def _cycle(self, t_ms: int, t_rel: float, state: VehicleState):
         """One control cycle for the state at mission time t_rel (vehicle stamp t_ms): command, logs.
         Shared by the lockstep path and the fixed-rate clock (node/fixed_loop.py). Returns the output."""
+        t0 = time.perf_counter()
         ref = self.trajectory.sample(t_rel)
         output = self.output
         out = output.update(state, ref)
@@ -239,18 +246,37 @@ class OffboardNode:
             rv, ra = ref.vel, ref.acc
             self.link.send(self._cached, mav.position_target_local_ned_encode(
                 t_ms, FRAME_LOCAL_NED, 0, rp[0], rp[1], rp[2], rv[0], rv[1], rv[2], ra[0], ra[1], ra[2],
-                ref.yaw, ref.yaw_rate))
+                ref.yaw, ref.yaw_rate), *self._ground_station(mav, t_ms, t_rel, out))
             if self.cfg.progress is not None and t_rel >= self._next_progress_s:
                 self._next_progress_s = t_rel + PROGRESS_PERIOD_S
                 self.cfg.progress(t_rel, self.duration_s, math.sqrt(err[0] ** 2 + err[1] ** 2 + err[2] ** 2))
         else:
             self.link.send(self._cached)
         self.cycles += 1
+        self.slow_cycles += time.perf_counter() - t0 > self._period_s
         self.stats.add(t_rel, err, out.saturated)
         if self.log is not None:
             self.log.row((t_rel, *rp, *ref.vel, *pos, *vel, *state.quat,
                           *state.omega_frd_rad_s, *out.quat_ref, *err, out.thrust_n, *c, int(out.saturated)))
         return out
+
+    def _ground_station(self, mav, t_ms: int, t_rel: float, out) -> list:  # noqa: ANN001
+        """What ground stations see of the controller, beside the reference: ATTITUDE_TARGET (q^r; thrust as
+        the mean rotor command, body rates not given) with every setpoint, and at HEALTH_RATE_HZ (mission time)
+        NAMED_VALUE_FLOATs: mission time, duration and metrics start (s), control cycles per wall second,
+        and slow cycles (whose computation took longer than the control period). `rctfc dash` shows them."""
+        msgs = [mav.attitude_target_encode(t_ms, ATTITUDE_TARGET_RATES_IGNORED, out.quat_ref, 0.0, 0.0, 0.0,
+                                           sum(out.rotor_cmd) / 4.0)]
+        if t_rel >= self._next_health_s:
+            self._next_health_s = t_rel + 1.0 / HEALTH_RATE_HZ
+            now = time.monotonic()
+            wall, cycles = self._health_mark
+            rate = (self.cycles - cycles) / (now - wall) if now > wall and cycles else 0.0
+            self._health_mark = (now, self.cycles)
+            for name, value in (("mis_t", t_rel), ("mis_dur", self.duration_s), ("met_from", self.cfg.metrics_from_s),
+                                ("loop_hz", rate), ("slow_cyc", float(self.slow_cycles))):
+                msgs.append(mav.named_value_float_encode(t_ms, name.encode(), value))
+        return msgs
 
     def _check_period(self, period_ms: int) -> None:
         expected_ms = 1000.0 / self.cfg.rate_hz
@@ -305,6 +331,7 @@ class OffboardNode:
             "flown_s": self.t_rel_s,
             "mission_start_vehicle_s": self.t_start_s,  # vehicle time (time_boot_ms) of mission t = 0
             "control_cycles": self.cycles,
+            "slow_cycles": self.slow_cycles,
             "resent_states_answered": self.resent,
             "tracking": self.stats.summary(),
             "failsafes": self.failsafes,
