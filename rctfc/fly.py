@@ -55,7 +55,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-color", action="store_true", help="plain progress lines (also NO_COLOR or no TTY)")
     p.add_argument("--dash", action="store_true", help="show the live telemetry dashboard during the flight")
     p.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4",
-                   help="personality of the simulator rctfc fly starts (default %(default)s)")
+                   help="personality of the simulator rctfc fly starts (default %(default)s); it is set up for "
+                        "--output as a user sets up the real one: quad-plus mixer for px4-actuators, "
+                        "GUID_OPTIONS=8 (thrust is thrust) for ArduPilot attitude/rates")
+    p.add_argument("--telemetry", choices=("paired", "realistic"), default="paired",
+                   help="the simulator's telemetry (rctfc sim --telemetry): realistic needs --realtime and "
+                        "flies the fixed-rate control clock (default %(default)s)")
     add_controller_arguments(p)
 
 
@@ -68,9 +73,11 @@ def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[
         cmd += ["--seed", str(args.seed)]
     if args.control_rate is not None:  # the simulator steps at the controller's rate
         cmd += ["--control-rate", str(int(args.control_rate))]
-    cmd += ["--autopilot", args.autopilot]
+    cmd += ["--autopilot", args.autopilot, "--telemetry", args.telemetry]
     if args.output == "px4-actuators":  # group 0 = roll, pitch, yaw, thrust through the simulator's mixer
         cmd += ["--mixer", "quad-plus"]
+    if args.autopilot == "ardupilot" and args.output in ("attitude", "rates"):  # set up as a user would
+        cmd += ["--param", "GUID_OPTIONS=8"]
     for u in gcs_urls:
         cmd += ["--gcs", u]
     if args.signing_key is not None:
@@ -182,6 +189,11 @@ def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
         raise InputError(f"--speed {args.speed:g}: only with --realtime (lockstep runs as fast as the controller "
                          "answers)")
     check_positive(args.speed, "--speed", "(sim seconds per wall second)")
+    if args.telemetry == "realistic":
+        if not args.realtime and args.connect is None:
+            raise InputError("--telemetry realistic: needs --realtime (lockstep runs on paired telemetry)")
+        if args.clock is None:
+            args.clock = "fixed"  # asynchronous streams: the controller's own fixed-rate clock
     check_positive(args.max_rms, "--max-rms", "m", allow_zero=True)
     check_seed(args.seed)
     if args.connect is not None:

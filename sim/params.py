@@ -1,13 +1,16 @@
 """Each personality's parameter set, as the parameter protocol serves it. No I/O.
 
 Values come from the scenario and the plant's nominal vehicle, under the autopilots' own names:
-- PX4: MPC_THR_HOVER (hover throttle), COM_OF_LOSS_T (offboard loss timeout, s), MPC_LAND_SPEED (m/s).
+- PX4: MPC_THR_HOVER (hover throttle), COM_OF_LOSS_T (offboard loss timeout, s), MPC_LAND_SPEED (m/s)
+  and the inner-loop gains MC_{ROLL,PITCH,YAW}_P, MC_*RATE_P/I/D, MC_*RATE_MAX (deg/s), MC_YAW_WEIGHT.
 - ArduPilot Copter: MOT_THST_HOVER (hover throttle), GUID_OPTIONS (bitmask; bit 3: SET_ATTITUDE_TARGET
-  thrust is thrust, not a climb rate), GUID_TIMEOUT (s), LAND_SPEED and WPNAV_SPEED_UP / _DN (cm/s).
+  thrust is thrust, not a climb rate), GUID_TIMEOUT (s), LAND_SPEED and WPNAV_SPEED_UP / _DN (cm/s) and
+  the inner-loop gains ATC_ANG_{RLL,PIT,YAW}_P, ATC_RAT_*_P/I/D.
 The hover throttle is rctfc.actuation.hover_throttle(nominal) = m g / (4 k_fw w_max^2), the normalized
 collective thrust of SET_ATTITUDE_TARGET (rctfc/actuation.py). It is read-only: it describes the
-airframe. Timeouts and options are writable within the documented ranges (PARAM_SET replies with
-the new value, or with the unchanged value and a STATUSTEXT when refused, as the protocol asks).
+airframe. Timeouts, options and gains (which retune the running loops) are writable within the
+documented ranges (PARAM_SET replies with the new value, or with the unchanged value and a STATUSTEXT
+when refused, as the protocol asks). `rctfc sim --param NAME=VALUE` sets them at start.
 """
 
 from __future__ import annotations
@@ -79,6 +82,36 @@ class ParamTable:
         return None
 
 
+def parse_param_overrides(pairs: list[str]) -> list[tuple[str, float]]:
+    """`--param NAME=VALUE` pairs (checked against a personality's set later, by apply_overrides)."""
+    from rctfc.errors import InputError
+
+    out = []
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        try:
+            out.append((name.strip().upper(), float(value)))
+        except ValueError:
+            sep = ""
+        if not sep:
+            raise InputError(f"--param {pair!r}: expected NAME=VALUE with a number, e.g. GUID_OPTIONS=8")
+    return out
+
+
+def apply_overrides(table: ParamTable, overrides: list[tuple[str, float]], personality: str) -> None:
+    """Set start values; a name the personality does not have or a refused value is InputError (exit 2)."""
+    from rctfc.errors import InputError
+
+    for name, value in overrides:
+        if name not in table:
+            names = ", ".join(p.name for p in table.params if p.writable)
+            raise InputError(f"--param {name}: not a parameter of the {personality} personality "
+                             f"(allowed: {names})")
+        refused = table.set(name, value)
+        if refused is not None:
+            raise InputError(f"--param {refused}")
+
+
 def build_params(personality: str, nominal: VehicleParams, autopilot) -> ParamTable:
     """The parameter set of a personality, bound to the autopilot's failsafe and guided settings."""
     fs = autopilot.failsafe
@@ -100,10 +133,53 @@ def build_params(personality: str, nominal: VehicleParams, autopilot) -> ParamTa
             Param("GUID_OPTIONS", 0.0, "guided options bitmask (bit 3: SET_ATTITUDE_TARGET thrust is thrust)",
                   0.0, 255.0, is_int=True),
             Param("GUID_TIMEOUT", 3.0, "guided attitude-target timeout (s): then level, zero climb rate", 0.1, 5.0),
-            Param("LAND_SPEED", round(fs.descent_m_s * 100.0), "LAND descent speed (cm/s)"),
+            Param("LAND_SPEED", float(round(fs.descent_m_s * 100.0)), "LAND descent speed (cm/s)"),
             Param("WPNAV_SPEED_UP", 250.0, "climb rate at SET_ATTITUDE_TARGET thrust 1 (cm/s)"),
             Param("WPNAV_SPEED_DN", 150.0, "descent rate at SET_ATTITUDE_TARGET thrust 0 (cm/s)"),
         ]
     else:
         raise KeyError(personality)
-    return ParamTable(params)
+    return ParamTable(params + _gain_params(personality, autopilot.input))
+
+
+# Inner-loop gains by parameter name: (InnerLoopGains field, axis 0-2 or None for a scalar, unit scale).
+# The values are the simulator's (sim/inner_loop.py: the autopilot's defaults, rate gains scaled to the
+# plant's control authority); writing one retunes the running loop.
+_AXES = {"px4": ("ROLL", "PITCH", "YAW"), "ardupilot": ("RLL", "PIT", "YAW")}
+
+
+def _gain_names(personality: str) -> dict[str, tuple[str, int | None, float]]:
+    deg = math.pi / 180.0
+    names: dict[str, tuple[str, int | None, float]] = {}
+    for i, ax in enumerate(_AXES[personality]):
+        if personality == "px4":
+            names[f"MC_{ax}_P"] = ("att_p", i, 1.0)
+            for k in ("P", "I", "D"):
+                names[f"MC_{ax}RATE_{k}"] = ("rate_" + k.lower(), i, 1.0)
+            names[f"MC_{ax}RATE_MAX"] = ("rate_max_rad_s", i, deg)  # deg/s
+        else:
+            names[f"ATC_ANG_{ax}_P"] = ("att_p", i, 1.0)
+            for k in ("P", "I", "D"):
+                names[f"ATC_RAT_{ax}_{k}"] = ("rate_" + k.lower(), i, 1.0)
+    if personality == "px4":
+        names["MC_YAW_WEIGHT"] = ("yaw_weight", None, 1.0)
+    return names
+
+
+def _gain_params(personality: str, stage) -> list[Param]:
+    from dataclasses import replace
+
+    out = []
+    for name, (fld, axis, unit) in _gain_names(personality).items():
+        current = getattr(stage.gains, fld)
+        value = (current if axis is None else current[axis]) / unit
+
+        def on_set(v: float, fld: str = fld, axis: int | None = axis, unit: float = unit) -> None:
+            old = getattr(stage.gains, fld)
+            new = v * unit if axis is None else tuple(v * unit if i == axis else x for i, x in enumerate(old))
+            stage.set_gains(replace(stage.gains, **{fld: new}))
+
+        hi = 1.0 if fld == "yaw_weight" else 1000.0
+        out.append(Param(name, value, f"inner loop: {fld}" + (f"[{axis}]" if axis is not None else ""), 0.0, hi,
+                         on_set=on_set))
+    return out

@@ -35,6 +35,7 @@ from sim.autopilot import (
     check_actuator_command,
     check_attitude_target,
 )
+from sim.params import apply_overrides
 from sim.personality import PERSONALITIES, with_actuator_mixer
 from sim.services import as_int
 from sim.streams import DEFAULT_RATES_HZ, REALISTIC_RATES_HZ, StreamSchedule
@@ -68,6 +69,7 @@ class SimOptions:
     mixer: str = "passthrough"  # SET_ACTUATOR_CONTROL_TARGET: per-rotor (passthrough) | PX4 group 0 (quad-plus)
     truth_path: str | None = None  # write the true state of every control step here (sim/truth.py)
     telemetry: str = "paired"  # paired: the state pair every tick | realistic: streams at their own rates
+    params: list[tuple[str, float]] = field(default_factory=list)  # start values (--param NAME=VALUE)
 
 
 class Output:
@@ -97,6 +99,7 @@ class SimServer:
             scenario.ground.enabled,
             self._personality(options),
         )
+        apply_overrides(self.autopilot.params, options.params, options.autopilot)  # before any socket opens
         self.period_us = round(1e6 / scenario.control_rate_hz)
         self.substeps = max(1, round(scenario.physics_rate_hz / scenario.control_rate_hz))
         self.dt_phys_s = self.period_us * 1e-6 / self.substeps
@@ -165,7 +168,9 @@ class SimServer:
                 wall_next = time.monotonic()
             else:
                 self._wait_until(wall_next)
-                if self._cmd_stamp_ms != self.t_us // 1000 and self._expects_commands():
+                # late: a step without the command for the state just sent (paired telemetry only: with
+                # realistic telemetry setpoints come on the controller's own clock, not per state)
+                if not self.realistic and self._cmd_stamp_ms != self.t_us // 1000 and self._expects_commands():
                     self.counters["late"] += 1
                 if self.options.lockstep:
                     self.counters["free_run_steps"] += 1

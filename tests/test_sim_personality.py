@@ -8,9 +8,11 @@ DO_SET_MODE with the Copter mode number); the real simulator process must agree 
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import pytest
-from conftest import recv_until
+from conftest import ROOT, recv_until
 from pymavlink import mavutil
 
 from rctfc.actuation import hover_throttle
@@ -141,3 +143,26 @@ def test_ardupilot_parameters_guided_options_and_timeout(sim_factory):
     assert recv_until(conn, lambda m: m.get_type() == "PARAM_VALUE").param_value == 3.0
     conn.mav.param_request_read_send(1, 1, b"GUID_OPTIONS", -1)
     assert recv_until(conn, lambda m: m.get_type() == "PARAM_VALUE").param_value == 8.0
+
+
+def test_inner_loop_gains_are_parameters_and_param_sets_start_values(sim_factory):
+    conn = connect(sim_factory("--param", "MC_ROLL_P=5.0", "--param", "COM_OF_LOSS_T=1.0").connect_url)
+    p = params(conn)
+    assert p["MC_ROLL_P"].param_value == 5.0 and p["COM_OF_LOSS_T"].param_value == 1.0
+    assert p["MC_YAW_WEIGHT"].param_value == pytest.approx(0.4)
+    assert p["MC_ROLLRATE_MAX"].param_value == pytest.approx(220.0)  # deg/s, PX4's default
+    assert p["MC_ROLLRATE_P"].param_value > 0.15  # PX4's 0.15 scaled to this plant's low control authority
+    conn.mav.param_set_send(1, 1, b"MC_PITCHRATE_P", 2.5, ML.MAV_PARAM_TYPE_REAL32)
+    assert recv_until(conn, lambda m: m.get_type() == "PARAM_VALUE").param_value == 2.5
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["--param", "GUID_OPTIONS=8"], "not a parameter of the px4 personality"),
+    (["--autopilot", "ardupilot", "--param", "GUID_TIMEOUT=9"], "GUID_TIMEOUT: 9 refused (allowed: a number in [0.1,"),
+    (["--autopilot", "ardupilot", "--param", "GUID_OPTIONS=2.5"], "allowed: an integer"),
+    (["--param", "MC_ROLL_P"], "expected NAME=VALUE"),
+])
+def test_bad_param_start_values_are_one_line_and_exit_2(args, expected):
+    r = subprocess.run([sys.executable, "-m", "sim", *args], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and expected in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "controller-connect" not in r.stdout  # refused before any socket opened
