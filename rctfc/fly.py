@@ -76,8 +76,6 @@ def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[
     cmd += ["--autopilot", args.autopilot, "--telemetry", args.telemetry]
     if args.output == "px4-actuators":  # group 0 = roll, pitch, yaw, thrust through the simulator's mixer
         cmd += ["--mixer", "quad-plus"]
-    if args.autopilot == "ardupilot" and args.output in ("attitude", "rates"):  # set up as a user would
-        cmd += ["--param", "GUID_OPTIONS=8"]
     for u in gcs_urls:
         cmd += ["--gcs", u]
     if args.signing_key is not None:
