@@ -78,3 +78,15 @@ def test_geofence_and_tilt_limits():
     assert t.update((0.0, 0.0, -1.2), level).startswith("geofence: 1.20 m above")
     u = SafetyMonitor(s.limits)
     assert u.update((0.0, 0.0, 0.0), from_euler(0.6, 0.0, 0.0)).startswith("tilt 34.4 deg")
+
+
+def test_envelope_follows_a_vehicle_clock_that_falls_behind():
+    c = VehicleClock()
+    c.on_stamp(10.0, 0.0)  # offset 10 s
+    c.on_stamp(10.5, 0.5)
+    for k in range(30):  # the vehicle clock now runs 10 % slow
+        t = 1.0 + 0.1 * k
+        c.on_stamp(10.0 + 0.9 * t + 0.1, t)
+    # stamp - arrival is now 10.1 - 0.1 t; the envelope keeps the last two 1 s windows' maximum (t ~ 2 s),
+    # not the old 10.0 s, which would put the control instant ahead of the vehicle's clock
+    assert 9.75 < c.envelope_s < 9.95

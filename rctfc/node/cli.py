@@ -61,10 +61,11 @@ def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
                    help="listen only: show the vehicle, its parameters and stream rates, the checks and what would "
                         "be sent, and send nothing (needs a link the vehicle speaks on first, e.g. udpin:)")
     p.add_argument("--fence-radius", type=float, default=None, metavar="M",
-                   help="geofence: horizontal distance from the start, m (default: the mission's reach + 3 m); "
+                   help="geofence: horizontal distance from the mission's first point, m (default: the mission's reach "
+                        "+ 3 m); "
                         "a breach switches to LAND (fixed clock)")
     p.add_argument("--fence-height", type=float, default=None, metavar="M",
-                   help="geofence: height above the start, m (default: the mission's + 3 m)")
+                   help="geofence: height above the mission's first point, m (default: the mission's + 3 m)")
     p.add_argument("--tilt-limit", type=float, default=None, metavar="DEG",
                    help="tilt limit, deg (default: the mission's limits.max_tilt + 15, at most 80); a breach "
                         "switches to LAND (fixed clock)")

@@ -25,7 +25,8 @@ from rctfc.quat import Quat, Vec3, qmul, rotate
 from rctfc.types import VehicleState
 
 RTT_GATE = 3.0  # accept TIMESYNC samples whose round trip is within this factor of the best (plus 1 ms)
-OFFSET_SMOOTHING = 0.1
+OFFSET_SMOOTHING = 0.2
+ENVELOPE_WINDOW_S = 1.0
 MAX_LATENCY_S = 0.5  # a TIMESYNC mapping that makes telemetry older than this on arrival is not believed
 
 
@@ -34,7 +35,10 @@ class VehicleClock:
 
     def __init__(self) -> None:
         self.offset_s: float | None = None  # vehicle - local, from TIMESYNC
-        self.envelope_s: float | None = None  # max over samples of (stamp - arrival)
+        self.envelope_s: float | None = None  # max of (stamp - arrival) over the last two windows
+        self._window_max: float | None = None
+        self._prev_max: float | None = None
+        self._window_end_s: float | None = None
         self.rtt_s: float | None = None  # best TIMESYNC round trip
         self.last_rtt_s: float | None = None
         self.samples = 0
@@ -72,10 +76,20 @@ class VehicleClock:
         return True
 
     def on_stamp(self, stamp_s: float, arrival_s: float) -> None:
-        """A telemetry sample stamped stamp_s (vehicle) that arrived at arrival_s (local)."""
+        """A telemetry sample stamped stamp_s (vehicle) that arrived at arrival_s (local). The envelope is
+        the max over the current and the previous ENVELOPE_WINDOW_S, so that it follows a vehicle clock
+        that runs slow (a simulator behind real time) instead of keeping an old maximum."""
         d = stamp_s - arrival_s
-        if self.envelope_s is None or d > self.envelope_s:
-            self.envelope_s = d
+        if self._window_end_s is None or arrival_s >= self._window_end_s:
+            prev = self._window_max
+            self._window_max = d
+            self._window_end_s = arrival_s + ENVELOPE_WINDOW_S
+            self.envelope_s = d if prev is None else max(prev, d)
+            self._prev_max = d if prev is None else prev
+        else:
+            if d > self._window_max:
+                self._window_max = d
+            self.envelope_s = max(self._prev_max, self._window_max)
 
     def to_vehicle_s(self, local_s: float) -> float | None:
         off = self.offset_s if self.source == "timesync" else self.envelope_s

@@ -102,7 +102,7 @@ def dry_run(cfg, setup, mission, fixed: dict | None, arm: bool, max_time_s: floa
     would = ["HEARTBEAT (onboard controller, 1 Hz)"]
     if fixed:
         would += [f"COMMAND_LONG SET_MESSAGE_INTERVAL {NAMES[k]} at {v:g} Hz" for k, v in want.items()]
-        would.append("TIMESYNC requests (1 Hz)")
+        would.append("TIMESYNC requests (4 Hz)")
     if profile in ("attitude", "rates") and setup.hover_flag is None:
         would.append(f"PARAM_REQUEST_READ {hover_name}" + (", GUID_OPTIONS" if info.autopilot == 3 else ""))
     if fixed:

@@ -37,6 +37,7 @@ MAV_CMD_DO_SET_MODE = 176
 POSITION_RATE_MAX_HZ = 50.0
 WARN_RATE_FRACTION = 0.8
 COMMAND_RETRY_S = 0.5
+TIMESYNC_PERIOD_S = 0.25  # a clock that drifts (a loaded simulator) is followed within about a second
 PREFLIGHT_S = 0.5  # stream rates are measured over this much pre-stream before anything is armed
 
 
@@ -179,7 +180,7 @@ class FixedRateLoop:
                 next_hb = now + 1.0
             if now >= next_ts:
                 self._send_timesync(time.monotonic_ns())
-                next_ts = now + (0.2 if self.vclock.samples < 5 else 1.0)
+                next_ts = now + (0.1 if self.vclock.samples < 5 else TIMESYNC_PERIOD_S)
             self._pump_command(now)
             self._step_phase(now, t0)
             if not self.clock.due(now):
@@ -277,9 +278,7 @@ class FixedRateLoop:
         t_v = self.vclock.to_vehicle_s(now)
         node.t_start_s = t_v
         node.t_rel_s = 0.0
-        state = self.prop.state_at(t_v)
-        if state is not None:
-            self.safety.set_origin(state.pos_ned_m)
+        self.safety.set_origin(node.trajectory.sample(0.0).pos)  # the fence is around the mission's start
         self.phase = "mission"
         self._say(f"{node.modes.offboard_name}: mission started on the fixed {self.rate_hz:g} Hz clock "
                   f"(vehicle clock from {self.vclock.source}; limits {self.safety.limits.describe()})")

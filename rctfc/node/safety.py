@@ -1,9 +1,10 @@
 """Limits that end an offboard flight on a vehicle that is not ours: geofence and tilt. Pure code.
 
-The fence is a cylinder around the position where the mission started (NED): a horizontal radius and
-a maximum height above the start (metres); the tilt limit bounds the angle between body z and the
-vertical (radians). A breach is reported once as one line; the node then switches the vehicle to its
-land mode and ends the mission (exit 4). Limits come from the mission's `limits:` or flags.
+The fence is a cylinder around the mission's first reference point (NED; the node sets it, else the
+first position seen): a horizontal radius and a maximum height above that point (metres). The tilt
+limit bounds the angle between body z and the vertical (radians). A breach is reported once as one
+line; the node then switches the vehicle to its land mode and ends the mission (exit 4). Limits come
+from flags, else from the mission (its reach plus a margin, its tilt limit plus 15 deg).
 """
 
 from __future__ import annotations
