@@ -88,8 +88,10 @@ def test_rates_close_the_attitude_error_offboard():
 
 def test_stability_check_knows_the_profile():
     with pytest.raises(InputError, match="g_tau"):
-        rct(250.0)  # the paper's g_tau = 500 needs about 1 kHz when the attitude stages run offboard
-    rct(250.0, stages="position")  # the autopilot closes the attitude loop: only g_p is checked
+        rct(250.0, preset="paper")  # the paper's g_tau = 500 needs about 1 kHz when eqs 28-31 run offboard
+    rct(250.0, preset="paper", stages="position")  # the autopilot closes the attitude loop: only g_p is checked
+    with pytest.raises(InputError, match="g_p"):
+        rct(100.0, stages="position", g_p="100,100,100", stability_delay_steps=1)  # but g_p still is
 
 
 def test_profiles_the_autopilot_does_not_take_are_refused():
