@@ -222,3 +222,26 @@ def test_ardupilot_guided_attitude_timeout_levels_and_stays_guided(sim_factory):
     assert hb.custom_mode == 4 and hb.base_mode & ML.MAV_MODE_FLAG_SAFETY_ARMED  # still GUIDED, armed
     assert sim.stop() == 0
     assert "failsafes=0" in sim.output
+
+
+def test_px4_attitude_setpoints_that_stop_trigger_the_offboard_loss_failsafe(sim_factory):
+    sim, conn = start(sim_factory, "--param", "COM_OF_LOSS_T=1.0")
+    hover = read_param(conn, "MPC_THR_HOVER")
+
+    def setpoint(att, pos):
+        q, thrust = hover_setpoint(att, pos, hover)
+        send_attitude(conn, pos.time_boot_ms, q, thrust)
+
+    fly(conn, 20, setpoint)
+    assert command(conn, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ML.MAV_RESULT_ACCEPTED
+    assert command(conn, ML.MAV_CMD_DO_SET_MODE, 1, 6) == ML.MAV_RESULT_ACCEPTED
+    _, pos = fly(conn, 400, setpoint)
+    assert pos.z < -0.8  # airborne
+    stopped_ms = pos.time_boot_ms
+    text = recv_until(conn, lambda m: m.get_type() == "STATUSTEXT" and "Failsafe" in m.text, 15.0).text
+    assert "landing (AUTO.LAND)" in text
+    hb = recv_until(conn, lambda m: m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1)
+    assert ((hb.custom_mode >> 16) & 0xFF, (hb.custom_mode >> 24) & 0xFF) == (4, 6)  # AUTO.LAND
+    late = recv_until(conn, lambda m: m.get_type() == "LOCAL_POSITION_NED")
+    assert late.time_boot_ms - stopped_ms >= 1000  # COM_OF_LOSS_T of sim time passed first
+    assert sim.stop() == 0 and "failsafes=1" in sim.output
