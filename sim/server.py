@@ -341,8 +341,10 @@ class SimServer:
         return True
 
     def _expects_commands(self) -> bool:
-        """Armed in OFFBOARD: every step should have a fresh command."""
-        return self.autopilot.armed and self.autopilot.in_external_mode
+        """Armed in OFFBOARD: every step should have a fresh command (ArduPilot's GUIDED holds position
+        until the first target, so only once one came)."""
+        ap = self.autopilot
+        return ap.armed and ap.in_external_mode and (ap.personality.px4_encoding or ap.setpoint is not None)
 
     def _free_running_now(self) -> bool:
         return self.autopilot.armed and time.monotonic() - self._last_valid_wall > self.options.link_timeout_s

@@ -11,7 +11,8 @@ on free loopback ports. The clients live in their own venv (docs/CLIENTS.md). MA
 
 Sessions: `mavsdk-gcs` (MAVSDK on a --gcs output: connection, telemetry, health, params, mission,
 arm/hold/disarm/land), `mavsdk-offboard` (MAVSDK as the controller: set_actuator_control, offboard
-start/stop, land), `mavproxy` (MAVProxy on a --gcs output, driven through its stdin).
+start/stop, land), `mavproxy` (MAVProxy on a --gcs output, driven through its stdin) and
+`mavproxy-ardupilot` (the same against `--autopilot ardupilot`: Copter modes, parameters, arming rules).
 Prints `PASS|FAIL|SKIP|NOTE <check>: <detail>` lines and a summary; exits 1 if a check failed (or,
 with --require, if a client is missing), else 0. This file is also the MAVSDK driver
 (`--mavsdk-driver gcs|offboard`), which PY runs.
@@ -132,10 +133,10 @@ class Tap:
 
 # --- the simulator --------------------------------------------------------------------------------
 class Sim:
-    def __init__(self, scenario: str, gcs_port: int | None) -> None:
+    def __init__(self, scenario: str, gcs_port: int | None, autopilot: str = "px4") -> None:
         self.link_port = free_udp_port()
         self.report_path = Path(tempfile.mkstemp(prefix="rctfc-check-", suffix=".json")[1])
-        cmd = [sys.executable, "-m", "sim", "--realtime", "--scenario", scenario,
+        cmd = [sys.executable, "-m", "sim", "--realtime", "--scenario", scenario, "--autopilot", autopilot,
                "--link", f"udpin:127.0.0.1:{self.link_port}", "--report", str(self.report_path)]
         if gcs_port is not None:
             cmd += ["--gcs", f"udpout:127.0.0.1:{gcs_port}"]
@@ -360,11 +361,20 @@ class MavProxy:
         return "\n".join(self.lines)
 
 
-def run_mavproxy(exe: str, scenario: str, transcript: Path | None) -> None:
-    session = "mavproxy"
+def _param_count(autopilot: str) -> int:
+    sys.path.insert(0, str(ROOT))
+    from rctfc.vehicle import VehicleParams
+    from sim.autopilot import Autopilot, FailsafeConfig
+    from sim.personality import PERSONALITIES
+
+    return len(Autopilot(VehicleParams(), FailsafeConfig(), True, PERSONALITIES[autopilot]).params)
+
+
+def run_mavproxy(exe: str, scenario: str, transcript: Path | None, autopilot: str = "px4") -> None:
+    session = "mavproxy" if autopilot == "px4" else f"mavproxy-{autopilot}"
     client_port = free_udp_port()
     tap = Tap(client_port, a_is_client=False)
-    sim = Sim(scenario, tap.listen_port)
+    sim = Sim(scenario, tap.listen_port, autopilot)
     mp = MavProxy(exe, f"udpin:127.0.0.1:{client_port}")
 
     def step(name: str, command: str | None, *patterns: str, timeout_s: float = 8.0) -> bool:
@@ -378,33 +388,10 @@ def run_mavproxy(exe: str, scenario: str, transcript: Path | None) -> None:
 
     try:
         step("detects the vehicle", None, r"Detected vehicle 1:1", timeout_s=20)
-        step("shows the PX4 mode from HEARTBEAT", None, r"Mode LOITER", timeout_s=10)
-        step("fetches the parameters", None, r"Received 2 parameters", timeout_s=20)
-        mp.send("status")
-        shown = [n for n in ("HEARTBEAT", "SYS_STATUS", "ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD", "GPS_RAW_INT")
-                 if mp.expect(rf"\b{n} {{", 5)]
-        check(f"{session}: status shows the telemetry", len(shown) == 6, " ".join(shown))
-        step("arm throttle", "arm throttle", r"COMPONENT_ARM_DISARM: ACCEPTED", r"(?<!DIS)ARMED")
-        step("disarm", "disarm", r"COMPONENT_ARM_DISARM: ACCEPTED", r"DISARMED")
-        mp.send("mode LAND")
-        if mp.expect(r"Mode LAND", 3):
-            check(f"{session}: 'mode LAND' (MAVProxy's mode command)", True)
+        if autopilot == "ardupilot":
+            _ardupilot_steps(step, mp, session)
         else:
-            bug = mp.expect(r"not a float", 0.1)
-            why = f"client bug, MAVProxy hands its PX4 mode tuple to set_mode_px4 ({bug!r}); " \
-                "'long DO_SET_MODE 1 MAIN SUB' works"
-            report("NOTE" if bug else "FAIL", f"{session}: 'mode LAND' (MAVProxy's mode command)",
-                   why if bug else "no mode change")
-        step("arm throttle (again)", "arm throttle", r"COMPONENT_ARM_DISARM: ACCEPTED")
-        step("long DO_SET_MODE 1 4 6 -> AUTO.LAND, lands, disarms", "long DO_SET_MODE 1 4 6",
-             r"DO_SET_MODE: ACCEPTED", r"Mode LAND", r"DISARMED", timeout_s=15)
-        step("long DO_SET_MODE 1 4 3 -> AUTO.LOITER", "long DO_SET_MODE 1 4 3", r"Mode LOITER")
-        step("arm throttle (in LOITER)", "arm throttle", r"COMPONENT_ARM_DISARM: ACCEPTED")
-        step("command_int NAV_LAND -> AUTO.LAND, disarms", "command_int GLOBAL NAV_LAND 0 0 0 0 0 0 0 0 0",
-             r"NAV_LAND: ACCEPTED", r"Mode LAND", r"DISARMED", timeout_s=15)
-        step("wp list (empty mission)", "wp list", r"Requesting 0 waypoints")
-        step("param show", "param show COM_OF_LOSS_T", r"COM_OF_LOSS_T\s+\d")
-        step("an unknown command is ACKed UNSUPPORTED", "long 12345", r"COMMAND_ACK \{command : 12345, result : 3")
+            _px4_steps(step, mp, session)
     finally:
         text = mp.close()
         if transcript is not None:
@@ -415,6 +402,55 @@ def run_mavproxy(exe: str, scenario: str, transcript: Path | None) -> None:
     rep = sim.stop(session)
     report("NOTE", f"{session}: simulator counters",
            " ".join(f"{k}={v}" for k, v in rep.get("counters", {}).items() if v))
+
+
+def _px4_steps(step, mp: MavProxy, session: str) -> None:
+    step("shows the PX4 mode from HEARTBEAT", None, r"Mode LOITER", timeout_s=10)
+    step("fetches the parameters", None, rf"Received {_param_count('px4')} parameters", timeout_s=20)
+    mp.send("status")
+    shown = [n for n in ("HEARTBEAT", "SYS_STATUS", "ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD", "GPS_RAW_INT")
+             if mp.expect(rf"\b{n} {{", 5)]
+    check(f"{session}: status shows the telemetry", len(shown) == 6, " ".join(shown))
+    step("arm throttle", "arm throttle", r"COMPONENT_ARM_DISARM: ACCEPTED", r"(?<!DIS)ARMED")
+    step("disarm", "disarm", r"COMPONENT_ARM_DISARM: ACCEPTED", r"DISARMED")
+    mp.send("mode LAND")
+    if mp.expect(r"Mode LAND", 3):
+        check(f"{session}: 'mode LAND' (MAVProxy's mode command)", True)
+    else:
+        bug = mp.expect(r"not a float", 0.1)
+        why = f"client bug, MAVProxy hands its PX4 mode tuple to set_mode_px4 ({bug!r}); " \
+            "'long DO_SET_MODE 1 MAIN SUB' works"
+        report("NOTE" if bug else "FAIL", f"{session}: 'mode LAND' (MAVProxy's mode command)",
+               why if bug else "no mode change")
+    step("arm throttle (again)", "arm throttle", r"COMPONENT_ARM_DISARM: ACCEPTED")
+    step("long DO_SET_MODE 1 4 6 -> AUTO.LAND, lands, disarms", "long DO_SET_MODE 1 4 6",
+         r"DO_SET_MODE: ACCEPTED", r"Mode LAND", r"DISARMED", timeout_s=15)
+    step("long DO_SET_MODE 1 4 3 -> AUTO.LOITER", "long DO_SET_MODE 1 4 3", r"Mode LOITER")
+    step("arm throttle (in LOITER)", "arm throttle", r"COMPONENT_ARM_DISARM: ACCEPTED")
+    step("command_int NAV_LAND -> AUTO.LAND, disarms", "command_int GLOBAL NAV_LAND 0 0 0 0 0 0 0 0 0",
+         r"NAV_LAND: ACCEPTED", r"Mode LAND", r"DISARMED", timeout_s=15)
+    step("wp list (empty mission)", "wp list", r"Requesting 0 waypoints")
+    step("param show", "param show COM_OF_LOSS_T", r"COM_OF_LOSS_T\s+\d")
+    step("an unknown command is ACKed UNSUPPORTED", "long 12345", r"COMMAND_ACK \{command : 12345, result : 3")
+
+
+def _ardupilot_steps(step, mp: MavProxy, session: str) -> None:
+    """MAVProxy is ArduPilot's own ground station: its mode names, parameters and arming as a Copter's."""
+    step("shows the Copter mode from HEARTBEAT", None, r"Mode STABILIZE", timeout_s=10)
+    step("fetches the parameters", None, rf"Received {_param_count('ardupilot')} parameters", timeout_s=20)
+    step("param show GUID_OPTIONS (ArduPilot's default 0)", "param show GUID_OPTIONS", r"GUID_OPTIONS\s+0\b")
+    mp.send("param set GUID_OPTIONS 8")  # MAVProxy prints nothing on success: read it back
+    time.sleep(1.0)
+    step("param set GUID_OPTIONS 8 (thrust is thrust), read back", "param show GUID_OPTIONS", r"GUID_OPTIONS\s+8\b")
+    step("param set GUID_TIMEOUT 9 is refused (range 0.1-5 s)", "param set GUID_TIMEOUT 9", r"GUID_TIMEOUT: 9 refused")
+    step("mode LAND (MAVProxy's mode command)", "mode LAND", r"Mode LAND")
+    step("arm throttle in LAND is refused", "arm throttle", r"Mode not armable")
+    step("mode GUIDED", "mode GUIDED", r"Mode GUIDED")
+    step("arm throttle (in GUIDED)", "arm throttle", r"COMPONENT_ARM_DISARM: ACCEPTED", r"(?<!DIS)ARMED")
+    step("mode LOITER", "mode LOITER", r"Mode LOITER")
+    step("mode LAND -> lands, disarms", "mode LAND", r"Mode LAND", r"DISARMED", timeout_s=15)
+    step("mode GUIDED_NOGPS", "mode GUIDED_NOGPS", r"Mode GUIDED_NOGPS")
+    step("mode AUTO is refused (not flown here)", "mode AUTO", r"DO_SET_MODE: UNSUPPORTED")
 
 
 # --- main -----------------------------------------------------------------------------------------
@@ -469,6 +505,7 @@ def main(argv: list[str] | None = None) -> int:
             m = re.search(r"Version:\s*(\S+)", ver)
             report("NOTE", "mavproxy", f"version {m.group(1) if m else '?'} ({exe})")
             run_mavproxy(exe, args.scenario, args.transcript)
+            run_mavproxy(exe, args.scenario, None, "ardupilot")
         else:
             report(missing, "mavproxy", "mavproxy.py not found (give --mavproxy; see docs/CLIENTS.md)")
     print(f"{'FAILED' if FAILED else 'OK'}: {len(FAILED)} failed check(s) in {time.monotonic() - t0:.0f} s"
