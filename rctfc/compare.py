@@ -125,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
             figs = plot_logs([Path(r["log"]) for r in results if r["metrics"]], out)
             print(f"rctfc compare: {len(figs)} figures")
         except ImportError as e:
-            print(f"rctfc compare: no figures ({e}); install the plot extra: pip install 'rctfc[plot]'")
+            print(f"rctfc compare: no figures: {e}")  # PlotUnavailable says how to install the extra
     print(table)
     print(f"rctfc compare: results in {out}")
     return 0 if worst in (0, 4) else worst

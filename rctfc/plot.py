@@ -6,11 +6,12 @@ One log gives its own figures; several are overlaid (e.g. RCT on vs off, Fig 7).
     quaternions.png     q0..q3 vs desired q^r                              Fig 4 / 6
     errors.png          position error per axis (m)                        Fig 7
     attitude_error.png  angle between q and q^r (deg)                      Fig 8 (text: "attitude errors")
-    controls.png        rotor commands c1..c4 (w_i^2 / w_max^2) and thrust f_T (N)  Fig 8 (caption)
+    controls.png        rotor commands c1..c4 (w_i^2 / w_max^2) with the rotor limits, thrust f_T (N)  Fig 8
+    track.png           top view: north vs east, flown and reference (m, NED)
 
 `plot_logs(log_dirs, out_dir) -> list[Path]` is the API (`rctfc compare` calls it); `load_log` reads a
 flight folder (flight.csv + optional run.json) into numpy columns. matplotlib is an optional extra
-(`pip install 'rctfc[plot]'`); it is imported only when plotting, with the Agg backend.
+(`pip install -e '.[plot]'` in the rctfc folder); it is imported only when plotting, with the Agg backend.
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ REQUIRED = (
     "t_s", "ref_x_m", "ref_y_m", "ref_z_m", "x_m", "y_m", "z_m", "qw", "qx", "qy", "qz",
     "qr_w", "qr_x", "qr_y", "qr_z", "err_x_m", "err_y_m", "err_z_m", "thrust_n", "c1", "c2", "c3", "c4",
 )
-MPL_MISSING = "matplotlib is not installed (plots are an optional extra: pip install 'rctfc[plot]')"
+PLOT_HINT = "pip install -e '.[plot]'"  # README's Quick start says the same (tested)
+MPL_MISSING = f"matplotlib is not installed (plots are an optional extra: in the rctfc folder, {PLOT_HINT})"
 AXES = ("x (north)", "y (east)", "z (down)")
 
 
@@ -197,108 +199,182 @@ def _unique_labels(logs: list[FlightData]) -> list[FlightData]:
     return [replace(d, label=lab) for d, lab in zip(logs, labels, strict=True)]
 
 
-def _shade(ax, logs: list[FlightData]) -> None:  # noqa: ANN001
+def _shade(ax, logs: list[FlightData], legend: bool = False) -> None:  # noqa: ANN001
+    """Grey before the metrics window (t < metrics_from_s): named in the legend of the first axes."""
     t0 = max(d.metrics_from_s for d in logs)
     if t0 > 0.0:
-        ax.axvspan(min(float(d.t[0]) for d in logs), t0, color="0.92", zorder=0, lw=0)
+        ax.axvspan(min(float(d.t[0]) for d in logs), t0, color="0.92", zorder=0, lw=0,
+                   label=f"t < {t0:g} s: ramp-in, not in the metrics" if legend else None)
 
 
-def _finish(fig, axes, path: Path, title: str) -> Path:  # noqa: ANN001
+def flights_caption(logs: list[FlightData]) -> str:
+    """'mission M, scenario S' of the flights (each value once when they agree)."""
+    def values(key: str, *alts: str) -> str:
+        seen: list[str] = []
+        for d in logs:
+            v = next((d.run[k] for k in (key, *alts) if isinstance(d.run.get(k), str)), None) or "?"
+            if v not in seen:
+                seen.append(v)
+        return " / ".join(seen)
+
+    return f"mission {values('mission_name')}, scenario {values('scenario', 'scenario_nominal')}"
+
+
+def _legend(ax, n: int, loc: str = "upper right") -> None:  # noqa: ANN001
+    """A legend inside the axes (at most 3 columns, so that it never runs off the figure)."""
+    ax.legend(loc=loc, fontsize=7, ncol=max(1, min(3, n)), framealpha=0.85)
+
+
+def _finish(fig, axes, name: str, title: str, logs: list[FlightData]):  # noqa: ANN001, ANN202
     axes[-1].set_xlabel("time t [s]")
-    fig.suptitle(title)
+    fig.suptitle(f"{title}\n{flights_caption(logs)}", fontsize=10)
     fig.align_ylabels(axes)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    return path
+    fig.rctfc_name = name  # the PNG's file name
+    return fig
 
 
-def _positions(plt, logs: list[FlightData], out: Path, title: str) -> Path:  # noqa: ANN001
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6.5))
+def _positions(plt, logs: list[FlightData], title: str):  # noqa: ANN001, ANN202
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6.8))
     for i, (ax, a) in enumerate(zip(axes, "xyz", strict=True)):
-        _shade(ax, logs)
+        _shade(ax, logs, legend=i == 0)
         ref = logs[0]
         _line(ax, ref.t, ref.cols[f"ref_{a}_m"], "k--", lw=1.2, label="reference")
         for d in logs:
             _line(ax, d.t, d.cols[f"{a}_m"], lw=1.0, label=d.label)
         ax.set_ylabel(f"{AXES[i]} [m]")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncol=min(5, len(logs) + 1))
-    return _finish(fig, axes, out / "positions.png", f"{title}positions vs reference (NED)")
+    _legend(axes[0], len(logs) + 2)
+    return _finish(fig, axes, "positions.png", f"{title}positions vs reference (NED)", logs)
 
 
-def _quaternions(plt, logs: list[FlightData], out: Path, title: str) -> Path:  # noqa: ANN001
-    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(8, 7.5))
+def _quaternions(plt, logs: list[FlightData], title: str):  # noqa: ANN001, ANN202
+    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(8, 7.8))
     for k, (ax, c) in enumerate(zip(axes, "wxyz", strict=True)):
-        _shade(ax, logs)
+        _shade(ax, logs, legend=k == 0)
         for j, d in enumerate(logs):
             color = f"C{j}"
             _line(ax, d.t, d.cols[f"q{c}"], color=color, lw=1.0, label=f"{d.label} q")
             _line(ax, d.t, d.cols[f"qr_{c}"], color=color, ls="--", lw=0.9, alpha=0.8, label=f"{d.label} q^r")
         ax.set_ylabel(f"q{k} [1]")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="lower right", fontsize=8, ncol=min(4, 2 * len(logs)))
-    return _finish(fig, axes, out / "quaternions.png", f"{title}attitude quaternion vs desired q^r")
+    _legend(axes[0], 2 * len(logs) + 1, loc="lower right")
+    return _finish(fig, axes, "quaternions.png", f"{title}attitude quaternion vs desired q^r", logs)
 
 
-def _errors(plt, logs: list[FlightData], out: Path, title: str) -> Path:  # noqa: ANN001
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6.5))
-    for ax, a in zip(axes, "xyz", strict=True):
-        _shade(ax, logs)
+def _errors(plt, logs: list[FlightData], title: str):  # noqa: ANN001, ANN202
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 6.8))
+    for i, (ax, a) in enumerate(zip(axes, "xyz", strict=True)):
+        _shade(ax, logs, legend=i == 0)
+        ax.axhline(0.0, color="0.55", lw=0.6, ls=":", zorder=1)  # behind the traces: a near-zero trace stays visible
         for d in logs:
-            _line(ax, d.t, d.cols[f"err_{a}_m"], lw=1.0, label=d.label)
-        ax.axhline(0.0, color="k", lw=0.6)
+            _line(ax, d.t, d.cols[f"err_{a}_m"], lw=1.0, label=d.label, zorder=3)
         ax.set_ylabel(f"error {a} [m]")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncol=min(5, len(logs)))
-    return _finish(fig, axes, out / "errors.png", f"{title}position tracking error p - p^r")
+    _legend(axes[0], len(logs) + 1)
+    return _finish(fig, axes, "errors.png", f"{title}position tracking error p - p^r", logs)
 
 
-def _attitude_error(plt, logs: list[FlightData], out: Path, title: str) -> Path:  # noqa: ANN001
-    fig, ax = plt.subplots(1, 1, figsize=(8, 3.2))
-    _shade(ax, logs)
+def _attitude_error(plt, logs: list[FlightData], title: str):  # noqa: ANN001, ANN202
+    fig, ax = plt.subplots(1, 1, figsize=(8, 3.6))
+    _shade(ax, logs, legend=True)
     for d in logs:
         _line(ax, d.t, attitude_error_deg(d), lw=1.0, label=d.label)
     ax.set_ylabel("angle(q, q^r) [deg]")
     ax.set_yscale("symlog", linthresh=0.1)
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8, ncol=min(5, len(logs)))
-    return _finish(fig, [ax], out / "attitude_error.png", f"{title}attitude error")
+    _legend(ax, len(logs) + 1)
+    return _finish(fig, [ax], "attitude_error.png", f"{title}attitude error", logs)
 
 
-def _controls(plt, logs: list[FlightData], out: Path, title: str) -> Path:  # noqa: ANN001
-    fig, axes = plt.subplots(5, 1, sharex=True, figsize=(8, 8.5))
+def rotor_floor(logs: list[FlightData]) -> tuple[float, str]:
+    """The command at the rotors' w_min floor, (w_min/w_max)^2, of the flights' nominal vehicle (run.json
+    scenario), and where it came from."""
+    from rctfc.errors import RctfcError
+    from rctfc.vehicle import VehicleParams
+
+    for d in logs:
+        name = d.run.get("scenario_nominal") or d.run.get("scenario")
+        if isinstance(name, str):
+            try:
+                from sim.scenario import load_scenario
+
+                p = load_scenario(name).nominal
+                return (p.w_min_rad_s / p.w_max_rad_s) ** 2, f"scenario {name}"
+            except (RctfcError, OSError):
+                continue
+    p = VehicleParams()
+    return (p.w_min_rad_s / p.w_max_rad_s) ** 2, "default vehicle"
+
+
+def _controls(plt, logs: list[FlightData], title: str):  # noqa: ANN001, ANN202
+    fig, axes = plt.subplots(5, 1, sharex=True, figsize=(8, 8.8))
+    floor, source = rotor_floor(logs)
     for k, ax in enumerate(axes[:4]):
-        _shade(ax, logs)
+        _shade(ax, logs, legend=k == 0)
+        ax.axhline(1.0, color="r", lw=0.7, ls="--", zorder=1,
+                   label=f"rotor limits c = 1 (w_max), c = {floor:.4f} (w_min; {source})" if k == 0 else None)
+        ax.axhline(floor, color="r", lw=0.7, ls="--", zorder=1)
         for d in logs:
             _line(ax, d.t, d.cols[f"c{k + 1}"], lw=0.8, label=d.label)
         ax.set_ylabel(f"c{k + 1} [1]")
+        ax.set_ylim(-0.05, 1.08)
         ax.grid(alpha=0.3)
     _shade(axes[4], logs)
     for d in logs:
         _line(axes[4], d.t, d.cols["thrust_n"], lw=0.8, label=d.label)
     axes[4].set_ylabel("thrust f_T [N]")
     axes[4].grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncol=min(5, len(logs)))
+    _legend(axes[0], len(logs) + 3, loc="lower right")
     name = f"{title}control inputs: rotor commands c_i = w_i^2/w_max^2, thrust f_T"
-    return _finish(fig, axes, out / "controls.png", name)
+    return _finish(fig, axes, "controls.png", name, logs)
 
 
-FIGURES = (_positions, _quaternions, _errors, _attitude_error, _controls)
+def _track(plt, logs: list[FlightData], title: str):  # noqa: ANN001, ANN202
+    """Top view: north up, east right, equal scales."""
+    fig, ax = plt.subplots(1, 1, figsize=(6.5, 6.5))
+    ref = logs[0]
+    step = max(1, len(ref.t) // MAX_POINTS)  # a path, not a time series: every step-th point
+    ax.plot(ref.cols["ref_y_m"][::step], ref.cols["ref_x_m"][::step], "k--", lw=1.2, label="reference")
+    for d in logs:
+        k = max(1, len(d.t) // MAX_POINTS)
+        ax.plot(d.cols["y_m"][::k], d.cols["x_m"][::k], lw=1.0, label=d.label)
+        ax.plot(d.cols["y_m"][:1], d.cols["x_m"][:1], "o", ms=4, color="0.3")
+    ax.set_xlabel("east y [m]")
+    ax.set_ylabel("north x [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    _legend(ax, len(logs) + 1)
+    fig.suptitle(f"{title}top view (north-east; o = start)\n{flights_caption(logs)}", fontsize=10)
+    fig.tight_layout()
+    fig.rctfc_name = "track.png"
+    return fig
+
+
+FIGURES = (_positions, _quaternions, _errors, _attitude_error, _controls, _track)
+
+
+def build_figures(logs: Sequence[FlightData], title: str = "") -> list:
+    """The matplotlib figures (not saved) for loaded flights; each has .rctfc_name, its PNG name."""
+    if not logs:
+        raise InputError("plot: no flight logs given")
+    plt = _pyplot()
+    logs = _unique_labels(list(logs))
+    prefix = f"{title}: " if title else ""
+    return [fig_fn(plt, logs, prefix) for fig_fn in FIGURES]
 
 
 def plot_flights(logs: Sequence[FlightData], out_dir: str | Path, title: str = "") -> list[Path]:
     """Write every figure for already loaded flights into out_dir; returns the PNG paths."""
-    if not logs:
-        raise InputError("plot: no flight logs given")
     plt = _pyplot()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    logs = _unique_labels(list(logs))
-    prefix = f"{title}: " if title else ""
     paths = []
-    for fig_fn in FIGURES:
-        paths.append(fig_fn(plt, logs, out, prefix))
-        plt.close("all")
+    for fig in build_figures(logs, title):
+        path = out / fig.rctfc_name
+        fig.savefig(path, dpi=DPI)
+        paths.append(path)
+        plt.close(fig)
     return paths
 
 

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 from rctfc.cli import main
-from rctfc.plot import load_log, plot_logs, run_label, thin
+from rctfc.plot import PLOT_HINT, build_figures, load_log, plot_logs, run_label, thin
 
 ROOT = Path(__file__).resolve().parents[1]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-FIGURES = ("positions.png", "quaternions.png", "errors.png", "attitude_error.png", "controls.png")
+FIGURES = ("positions.png", "quaternions.png", "errors.png", "attitude_error.png", "controls.png", "track.png")
 
 
 @pytest.fixture(scope="module")
@@ -32,6 +32,14 @@ def flight_log(tmp_path_factory) -> Path:
     assert proc.returncode == 0, proc.stdout + proc.stderr
     (folder,) = [p for p in parent.iterdir() if p.is_dir()]
     return folder
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
 
 
 def _read_png(path: Path) -> np.ndarray:
@@ -161,5 +169,83 @@ def test_without_matplotlib_says_how_to_install(flight_log: Path, tmp_path: Path
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "pip install 'rctfc[plot]'" in lines[0]
+    assert len(lines) == 1 and PLOT_HINT in lines[0]
+    assert PLOT_HINT in (ROOT / "README.md").read_text()  # the README's hint is the CLI's
     assert not list(tmp_path.glob("*.png"))
+
+
+# ---- issue 14.8: what the figures say ------------------------------------------------------------------
+def _overlay(flight_log: Path, metrics_from_s: float = 5.0) -> list:
+    """Four flights' worth of labels (the compare overlay) from one log, with a metrics window."""
+    logs = []
+    for ctrl in ("rct", "pid", "se3", "rct"):
+        d = load_log(flight_log)
+        d.run = {**d.run, "controller": ctrl, "summary": {"tracking": {"metrics_from_s": metrics_from_s}}}
+        if len(logs) == 3:
+            d.run["controller_options"] = {"rct_enabled": False}
+        d.label = run_label(d.run, d.folder)
+        logs.append(d)
+    return logs
+
+
+def test_titles_name_mission_and_scenario(flight_log: Path) -> None:
+    for fig in build_figures([load_log(flight_log)]):
+        text = fig._suptitle.get_text()
+        assert "mission hover" in text and "scenario nominal" in text, (fig.rctfc_name, text)
+
+
+def test_grey_band_is_explained_and_legends_stay_inside(flight_log: Path) -> None:
+    figs = build_figures(_overlay(flight_log))
+    assert [f.rctfc_name for f in figs] == list(FIGURES)
+    for fig in figs:
+        fig.canvas.draw()
+        box = fig.bbox
+        legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+        assert legends, fig.rctfc_name
+        for leg in legends:
+            e = leg.get_window_extent()
+            assert e.x0 >= box.x0 - 1 and e.x1 <= box.x1 + 1 and e.y0 >= box.y0 - 1 and e.y1 <= box.y1 + 1, \
+                (fig.rctfc_name, e, box)
+        if fig.rctfc_name != "track.png":
+            texts = [t.get_text() for t in legends[0].get_texts()]
+            assert any("t < 5 s" in t and "not in the metrics" in t for t in texts), (fig.rctfc_name, texts)
+
+
+def test_the_zero_line_is_behind_the_error_traces(flight_log: Path) -> None:
+    (errors,) = [f for f in build_figures(_overlay(flight_log)) if f.rctfc_name == "errors.png"]
+    for ax in errors.axes:
+        zero = [ln for ln in ax.lines if list(ln.get_ydata()) == [0, 0]]
+        traces = [ln for ln in ax.lines if ln not in zero]
+        assert len(zero) == 1 and len(traces) == 4
+        assert all(zero[0].get_zorder() < t.get_zorder() for t in traces)
+
+
+def test_top_view_and_rotor_limits(flight_log: Path) -> None:
+    figs = {f.rctfc_name: f for f in build_figures([load_log(flight_log)])}
+    ax = figs["track.png"].axes[0]
+    assert "east" in ax.get_xlabel() and "north" in ax.get_ylabel() and ax.get_aspect() == 1.0
+    levels = sorted({round(float(ln.get_ydata()[0]), 6) for ln in figs["controls.png"].axes[0].lines
+                     if len(set(ln.get_ydata())) == 1})
+    assert levels == [round((100.0 / 1100.0) ** 2, 6), 1.0]  # nominal w_min 100, w_max 1100 rad/s
+
+
+def test_readme_dashboard_snapshot_matches_the_command_above_it() -> None:
+    import re
+
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("## The dashboard", 1)[1].split("\n## ", 1)[0]
+    command_port = re.search(r"rctfc dash udpin:127\.0\.0\.1:(\d+)'", section).group(1)
+    snapshot_port = re.search(r"```text\nrctfc dash udpin:127\.0\.0\.1:(\d+)", section).group(1)
+    assert command_port == snapshot_port
+
+
+def test_the_gallery_shows_every_figure_and_names_its_command() -> None:
+    import re
+
+    readme = (ROOT / "docs" / "gallery" / "README.md").read_text()
+    assert "python tools/gallery.py" in readme
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", readme)
+    for folder in ("paper", "figure8"):
+        assert sorted(Path(i).name for i in images if i.startswith(folder + "/")) == sorted(FIGURES)
+    for img in images:
+        assert _read_png(ROOT / "docs" / "gallery" / img).shape[0] > 200, img
