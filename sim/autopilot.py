@@ -122,6 +122,7 @@ class Autopilot:
         self.input = InputStage(nominal, DEFAULTS[personality.name].scaled(control_authority(nominal)))
         self.setpoint: Setpoint | None = None  # the latest offboard setpoint (None: none yet in this mode)
         self.last_inner_rotors: tuple[float, float, float, float] | None = None  # the inner loops' last output
+        self._quat = (1.0, 0.0, 0.0, 0.0)  # the attitude at the last update()
         self.guided_timeouts = 0  # ArduPilot: GUID_TIMEOUT expiries (attitude target levelled)
         self._levelled = False
         self.crash_reason: str | None = None
@@ -196,7 +197,10 @@ class Autopilot:
             self.last_valid_cmd_t_s = t_s
             self.failsafe_active = False
             self.input.reset()
-            if not self.personality.px4_encoding:
+            if mode.name == "GUIDED_NOGPS":  # ArduPilot: angle control from the start, level, zero climb rate
+                self.setpoint = Setpoint(ATTITUDE, q=_level(self._quat), climb_m_s=0.0)
+                self._levelled = True
+            elif not self.personality.px4_encoding:
                 self.setpoint = None  # ArduPilot GUIDED starts by holding position until a target arrives
         elif mode.kind == LAND:
             self._start_land(t_s, pos)
@@ -293,6 +297,7 @@ class Autopilot:
 
     def update(self, t_s: float, plant) -> None:
         """Failsafe and crash supervision, once per control period."""
+        self._quat = plant.quat
         if plant.crashed and self.crash_reason is None:
             self.crash_reason = plant.crashed
             self.say(SEVERITY_CRITICAL, f"Crash: {plant.crashed}")
