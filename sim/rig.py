@@ -88,6 +88,8 @@ class Rig:
                 applied = self._act.push(c)
                 if inner is not None:
                     applied = inner(applied, dt_s)
+                elif not isinstance(applied, tuple):  # a setpoint still in flight after the inner loops stopped
+                    applied = None
                 if applied is not None:
                     plant.command_rotors(applied)
             plant.step(dt_s)

@@ -224,8 +224,13 @@ def test_ardupilot_guided_attitude_timeout_levels_and_stays_guided(sim_factory):
     assert "failsafes=0" in sim.output
 
 
-def test_px4_attitude_setpoints_that_stop_trigger_the_offboard_loss_failsafe(sim_factory):
-    sim, conn = start(sim_factory, "--param", "COM_OF_LOSS_T=1.0")
+@pytest.mark.parametrize("delay_s", [0.0, 0.02])
+def test_px4_attitude_setpoints_that_stop_trigger_the_offboard_loss_failsafe(sim_factory, tmp_path, delay_s):
+    """Also with a transport delay: setpoints still in flight when the land controller takes over."""
+    text = (ROOT / "sim" / "scenarios" / "nominal.yaml").read_text()
+    scenario = tmp_path / "delayed.yaml"
+    scenario.write_text(text.replace("  actuator_delay_s: 0.0 ", f"  actuator_delay_s: {delay_s} "))
+    sim, conn = start(sim_factory, "--param", "COM_OF_LOSS_T=1.0", "--scenario", str(scenario))
     hover = read_param(conn, "MPC_THR_HOVER")
 
     def setpoint(att, pos):
