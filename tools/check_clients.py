@@ -12,7 +12,8 @@ on free loopback ports. The clients live in their own venv (docs/CLIENTS.md). MA
 Sessions: `mavsdk-gcs` (MAVSDK on a --gcs output: connection, telemetry, health, params, mission,
 arm/hold/disarm/land), `mavsdk-offboard` (MAVSDK as the controller: set_actuator_control, offboard
 start/stop, land), `mavproxy` (MAVProxy on a --gcs output, driven through its stdin) and
-`mavproxy-ardupilot` (the same against `--autopilot ardupilot`: Copter modes, parameters, arming rules).
+`mavproxy-ardupilot` and `mavsdk-ardupilot` (against `--autopilot ardupilot`: Copter modes, parameters,
+arming rules).
 Prints `PASS|FAIL|SKIP|NOTE <check>: <detail>` lines and a summary; exits 1 if a check failed (or,
 with --require, if a client is missing), else 0. This file is also the MAVSDK driver
 (`--mavsdk-driver gcs|offboard`), which PY runs.
@@ -167,12 +168,12 @@ class Sim:
 
 # --- MAVSDK (parent side) -------------------------------------------------------------------------
 def run_mavsdk(client_py: str, scenario: str, thrust: float) -> None:
-    for mode in ("gcs", "offboard"):
+    for mode in ("gcs", "offboard", "ardupilot"):
         session = f"mavsdk-{mode}"
-        if mode == "gcs":  # sim --gcs udpout -> tap -> MAVSDK listening (udpin)
+        if mode in ("gcs", "ardupilot"):  # sim --gcs udpout -> tap -> MAVSDK listening (udpin)
             client_port = free_udp_port()
             tap = Tap(client_port, a_is_client=False)
-            sim = Sim(scenario, tap.listen_port)
+            sim = Sim(scenario, tap.listen_port, "ardupilot" if mode == "ardupilot" else "px4")
             address = f"udpin://127.0.0.1:{client_port}"
         else:  # MAVSDK (udpout) -> tap -> the simulator's controller link (udpin)
             sim = Sim(scenario, None)
@@ -283,6 +284,30 @@ async def mavsdk_gcs(d) -> None:
         await _wait("disarmed on touchdown", t.armed, lambda a: a is False, 15)
 
 
+async def mavsdk_ardupilot(d) -> None:
+    """MAVSDK against `--autopilot ardupilot`: it must recognise ArduPilot and map the Copter modes."""
+    from mavsdk.telemetry import FlightMode
+
+    t = d.telemetry
+    await _step("info.get_version (AUTOPILOT_VERSION)", d.info.get_version(),
+                show=lambda v: f"flight software {v.flight_sw_major}.{v.flight_sw_minor}.{v.flight_sw_patch}")
+    await _wait("flight_mode STABILIZED at boot (Copter STABILIZE)", t.flight_mode,
+                lambda m: m == FlightMode.STABILIZED, 10)
+    params = await _step("param.get_all_params", d.param.get_all_params(), 30)
+    if params:
+        names = {p.name for p in params.float_params} | {p.name for p in params.int_params}
+        _emit("PASS" if {"MOT_THST_HOVER", "GUID_OPTIONS", "GUID_TIMEOUT"} <= names else "FAIL",
+              "parameters MOT_THST_HOVER, GUID_OPTIONS, GUID_TIMEOUT present", ", ".join(sorted(names))[:300])
+    await _step("param.set_param_int GUID_OPTIONS 8", d.param.set_param_int("GUID_OPTIONS", 8))
+    if await _step("action.arm", d.action.arm()):
+        await _wait("armed True after arm", t.armed, lambda a: a is True, 5)
+    if await _step("action.hold (DO_SET_MODE LOITER)", d.action.hold()):
+        await _wait("flight_mode HOLD after hold (Copter LOITER)", t.flight_mode, lambda m: m == FlightMode.HOLD, 5)
+    if await _step("action.land (NAV_LAND -> LAND)", d.action.land()):
+        await _wait("flight_mode LAND after land", t.flight_mode, lambda m: m == FlightMode.LAND, 5)
+        await _wait("disarmed on touchdown", t.armed, lambda a: a is False, 15)
+
+
 async def mavsdk_offboard(d, thrust: float) -> None:
     from mavsdk.offboard import ActuatorControl, ActuatorControlGroup
     from mavsdk.telemetry import FlightMode
@@ -314,7 +339,12 @@ async def mavsdk_driver(mode: str, address: str, grpc_port: int, thrust: float) 
     d = System(port=grpc_port)
     await d.connect(system_address=address)
     if await _wait("core.connection_state is_connected", d.core.connection_state, lambda s: s.is_connected, 30):
-        await (mavsdk_gcs(d) if mode == "gcs" else mavsdk_offboard(d, thrust))
+        if mode == "gcs":
+            await mavsdk_gcs(d)
+        elif mode == "ardupilot":
+            await mavsdk_ardupilot(d)
+        else:
+            await mavsdk_offboard(d, thrust)
 
 
 # --- MAVProxy -------------------------------------------------------------------------------------
@@ -479,7 +509,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default="nominal")
     ap.add_argument("--require", action="store_true", help="a missing client is a failure, not a skip")
     ap.add_argument("--transcript", type=Path, default=None, help="write MAVProxy's console output here")
-    ap.add_argument("--mavsdk-driver", choices=("gcs", "offboard"), help=argparse.SUPPRESS)
+    ap.add_argument("--mavsdk-driver", choices=("gcs", "offboard", "ardupilot"), help=argparse.SUPPRESS)
     ap.add_argument("--address", help=argparse.SUPPRESS)
     ap.add_argument("--grpc-port", type=int, default=50051, help=argparse.SUPPRESS)
     ap.add_argument("--thrust", type=float, default=0.36, help=argparse.SUPPRESS)
