@@ -25,6 +25,7 @@ ML = mavutil.mavlink
 G = 9.81
 IGNORE_RATES = 1 | 2 | 4
 IGNORE_ATTITUDE = 128
+PRESTREAM = 60  # exchanges of setpoints before OFFBOARD is asked for (PX4: the stream must already run)
 
 
 def connect(url: str):
@@ -123,7 +124,7 @@ def test_attitude_target_flight_takes_off_and_holds_hover(sim_factory, autopilot
             rates = (5.0 * (r_sp - r), 5.0 * (p_sp - p), -2.0 * y)
             send_attitude(conn, pos.time_boot_ms, (1, 0, 0, 0), thrust, IGNORE_ATTITUDE, rates)
 
-    fly(conn, 20, setpoint)  # setpoints stream before arming and the mode switch
+    fly(conn, PRESTREAM, setpoint)  # setpoints stream before arming and the mode switch
     assert command(conn, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ML.MAV_RESULT_ACCEPTED
     assert command(conn, ML.MAV_CMD_DO_SET_MODE, *mode) == ML.MAV_RESULT_ACCEPTED
     att, pos = fly(conn, 800, setpoint)  # 8 s
@@ -160,7 +161,7 @@ def test_px4_group0_actuator_controls_go_through_the_quad_plus_mixer(sim_factory
         return lambda att, pos: conn.mav.set_actuator_control_target_send(
             pos.time_boot_ms * 1000, 0, 1, 1, [roll, 0.0, 0.0, thrust, 0, 0, 0, 0])
 
-    fly(conn, 5, group0(0.0, 0.0))
+    fly(conn, PRESTREAM, group0(0.0, 0.0))
     assert command(conn, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ML.MAV_RESULT_ACCEPTED
     assert command(conn, ML.MAV_CMD_DO_SET_MODE, 1, 6) == ML.MAV_RESULT_ACCEPTED
     att, pos = fly(conn, 100, group0(0.0, 0.5))  # 1 s at T = 0.5 > hover 0.31: climbs, level
@@ -237,7 +238,7 @@ def test_px4_attitude_setpoints_that_stop_trigger_the_offboard_loss_failsafe(sim
         q, thrust = hover_setpoint(att, pos, hover)
         send_attitude(conn, pos.time_boot_ms, q, thrust)
 
-    fly(conn, 20, setpoint)
+    fly(conn, PRESTREAM, setpoint)
     assert command(conn, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ML.MAV_RESULT_ACCEPTED
     assert command(conn, ML.MAV_CMD_DO_SET_MODE, 1, 6) == ML.MAV_RESULT_ACCEPTED
     _, pos = fly(conn, 400, setpoint)
