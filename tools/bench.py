@@ -10,6 +10,8 @@
 - lockstep_rct_steps_s / rtf: `python -m sim --scenario paper` + `python -m rctfc control` (two
   processes) flying mission/paper_sine.yaml at 1 kHz; real-time factor = sim time / wall time
 - peak_rss_mb: peak resident memory of this process and of the child processes
+- batch: the batched RCT closed loop (tools/bench_batch.py): vehicle-steps/s for N = 100 .. 100,000,
+  memory per vehicle, two processes of 5,000 vehicles, the scalar loop beside it, the machine's load
 """
 
 from __future__ import annotations
@@ -134,6 +136,7 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="fewer steps (a smoke run)")
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    ap.add_argument("--no-batch", action="store_true", help="skip the batched closed loop (tools/bench_batch.py)")
     a = ap.parse_args()
     r = a.repeats
     q = a.quick
@@ -149,6 +152,11 @@ def main() -> int:
     res["lockstep_rct_steps_s"] = statistics.median(x[0] for x in rct)
     res["lockstep_rct_rtf"] = statistics.median(x[1] for x in rct)
     res["lockstep_rct_runs"] = [round(x[0]) for x in rct]
+    if not a.no_batch:  # the batched closed loop (rctfc.batch), each size in its own process
+        sizes = "100,1000,10000" if q else "100,1000,10000,100000"
+        out = subprocess.run([sys.executable, str(ROOT / "tools" / "bench_batch.py"), "--json", "--sizes", sizes],
+                             check=True, capture_output=True, text=True, cwd=ROOT).stdout
+        res["batch"] = json.loads(out)
     res["peak_rss_mb_self"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     res["peak_rss_mb_children"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     res["machine"] = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
@@ -156,7 +164,16 @@ def main() -> int:
         print(json.dumps(res, indent=2))
         return 0
     for k, v in res.items():
+        if k == "batch":
+            continue
         print(f"{k:28s} {v:.1f}" if isinstance(v, float) else f"{k:28s} {v}")
+    if "batch" in res:
+        b = res["batch"]
+        for s in b["scaling"]:  # type: ignore[index]
+            print(f"batch N={s['n']:<7d} {s['vehicle_steps_per_cpu_s']:12,.0f} vehicle-steps/CPU-s "
+                  f"{s['vehicle_steps_per_wall_s']:12,.0f} /wall-s  {s['bytes_per_vehicle'] / 1024:.1f} KiB/vehicle")
+        print(f"batch 2 x 5000 processes     {b['two_processes_n10000']['vehicle_steps_per_wall_s']:,.0f} "  # type: ignore[index]
+              "vehicle-steps/wall-s")
     return 0
 
 
