@@ -47,7 +47,16 @@ def _fly_both(scs: list, seeds: list[int], name: str, options: dict, traj) -> li
     return out
 
 
-@pytest.mark.parametrize("name, options", [("rct", {}), ("rct", {"rct_enabled": False}), ("pid", {}), ("se3", {})])
+STAGES = {  # every optional stage of the RCT controller at once (rct_config.py)
+    "vel_err_filter_rad_s": 30.0, "rate_err_filter_rad_s": 60.0, "cmd_filter_rad_s": 50.0,
+    "vel_err_estimator_rad_s": 20.0, "rate_err_estimator_rad_s": 40.0, "model_delay_s": 0.002,
+    "model_motor_tau_s": 0.01, "preset": "paper", "on_unstable": "warn",
+}
+
+
+@pytest.mark.parametrize("name, options", [
+    ("rct", {}), ("rct", {"preset": "paper", "rct_enabled": False}), ("rct", STAGES), ("pid", {}), ("se3", {}),
+])
 def test_batch_matches_scalar_paper_draws(name: str, options: dict) -> None:
     traj = load_trajectory(PAPER_MISSION)
     scs, seeds = _paper_draws(2)

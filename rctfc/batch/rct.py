@@ -11,6 +11,9 @@ the scalar `feedforward_rate`.
 
 from __future__ import annotations
 
+from collections import deque
+from typing import Any
+
 import numpy as np
 
 from rctfc.control.desired_attitude import feedforward_rate
@@ -30,25 +33,45 @@ class BatchRCTFilter:
         self.g = f.g
         self.a, self.b1, self.c21, self.b2 = f._a, f._b1, f._c21, f._b2
         self.m1, self.m2, self.n1, self.n2 = f._m1, f._m2, f._n1, f._n2
+        self.delay_steps, self.lag_a = f.delay_steps, f._lag_a  # input model (RCTFilter.set_input_model)
         self.n = n
         self.reset()
 
     def reset(self) -> None:
         z = np.zeros(self.n)
         self.w1 = self.w2 = self.r1 = self.r2 = self.x = self.w = z
+        self.v: Arr | float = z
+        self._delay: deque | None = None
+        self._lag_y: list = []
         self.primed = False
+
+    def _model(self, w: Arr) -> Arr:
+        if self.delay_steps:
+            if self._delay is None:
+                self._delay = deque([w] * self.delay_steps)
+            self._delay.append(w)
+            w = self._delay.popleft()
+        lag_y = self._lag_y
+        if not lag_y:
+            lag_y.extend([w] * len(self.lag_a))
+        for i, a in enumerate(self.lag_a):
+            lag_y[i] = w = a * lag_y[i] + (1.0 - a) * w
+        return w
 
     def set_applied(self, w: Arr) -> None:
         self.w = w
 
     def update(self, e: Arr, e_rate: Arr) -> Arr | float:
         if not self.enabled:
+            self.v = 0.0
             return 0.0
         x = e_rate if self.rate_form else e
         a = self.a
         if self.primed:
             c21 = self.c21
             w, xp, w1, r1 = self.w, self.x, self.w1, self.r1
+            if self.delay_steps or self.lag_a:
+                w = self._model(w)
             self.w1 = a * w1 + self.b1 * w
             self.w2 = c21 * w1 + a * self.w2 + self.b2 * w
             self.r1 = a * r1 + self.m1 * xp + self.n1 * x
@@ -59,8 +82,107 @@ class BatchRCTFilter:
         self.x = x
         g = self.g
         if self.rate_form:
-            return self.w2 - g * (self.r1 - self.r2)
-        return self.w2 - g * g * (x - 2.0 * self.r1 + self.r2)
+            self.v = self.w2 - g * (self.r1 - self.r2)
+        else:
+            self.v = self.w2 - g * g * (x - 2.0 * self.r1 + self.r2)
+        return self.v
+
+
+class BatchLowPass:
+    """rctfc.control.state_filter.LowPass over arrays (starts at the first input)."""
+
+    def __init__(self, f: Any) -> None:
+        self.w_rad_s, self.a = f.w_rad_s, f._a
+        self.reset()
+
+    def reset(self) -> None:
+        self.y: tuple | None = None
+
+    def update(self, *x: Arr) -> tuple:
+        y, a = self.y, self.a
+        if y is None or a == 1.0:
+            self.y = x
+        else:
+            self.y = tuple(yi + a * (xi - yi) for xi, yi in zip(x, y, strict=True))
+        return self.y
+
+
+class BatchRateEstimator:
+    """rctfc.control.state_filter.RateEstimator over arrays."""
+
+    def __init__(self, f: Any) -> None:
+        self.w_rad_s, self.a, self.dt = f.w_rad_s, f._a, f._dt
+        self.reset()
+
+    def reset(self) -> None:
+        self.x: tuple | None = None
+
+    def update(self, e_rate: tuple, acc_pred: tuple) -> tuple:
+        x, a = self.x, self.a
+        if x is None or a == 1.0:
+            self.x = e_rate
+            return e_rate
+        dt = self.dt
+        p = [x[i] + dt * acc_pred[i] for i in range(3)]
+        self.x = tuple(p[i] + a * (e_rate[i] - p[i]) for i in range(3))
+        return self.x
+
+
+def _acc_pred(filters: list) -> tuple:
+    """w - v of the last period per axis (as rctfc.control.position._acc_pred)."""
+    return tuple(f.w - f.v for f in filters)
+
+
+def _exp_vec(q: tuple, d: tuple) -> tuple:
+    """rctfc.control.state_filter._exp_vec over arrays: q (x) exp(d / 2), unchanged where |d| < 1e-12."""
+    ang = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    tiny = ang < 1e-12
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = np.sin(0.5 * ang) / ang
+    c = np.cos(0.5 * ang)
+    bw, bx, by, bz = c, k * d[0], k * d[1], k * d[2]
+    aw, ax, ay, az = q
+    w = aw * bw - ax * bx - ay * by - az * bz  # qmul
+    x = aw * bx + ax * bw + ay * bz - az * by
+    y = aw * by - ax * bz + ay * bw + az * bx
+    z = aw * bz + ax * by - ay * bx + az * bw
+    n = np.sqrt(w * w + x * x + y * y + z * z)  # qnormalize
+    out = (w / n, x / n, y / n, z / n)
+    if np.any(tiny):
+        out = tuple(np.where(tiny, qa, qo) for qa, qo in zip(q, out, strict=True))
+    return out
+
+
+class BatchAttitudeFilter:
+    """rctfc.control.state_filter.AttitudeFilter over arrays: update(q, omega) -> filtered q."""
+
+    def __init__(self, f: Any) -> None:
+        self.a, self.dt = f._a, f._dt
+        self.reset()
+
+    def reset(self) -> None:
+        self.q: tuple | None = None
+        self.w_prev: tuple = (0.0, 0.0, 0.0)
+
+    def update(self, q: tuple, omega: tuple) -> tuple:
+        a = self.a
+        if a == 1.0:
+            return q
+        if self.q is None:
+            self.q = q
+        else:
+            dt, wp = self.dt, self.w_prev
+            qp = _exp_vec(self.q, (wp[0] * dt, wp[1] * dt, wp[2] * dt))
+            aw, ax, ay, az = qp
+            bw, bx, by, bz = q
+            ew = aw * bw + ax * bx + ay * by + az * bz  # qconj_mul(qp, q)
+            ex = aw * bx - ax * bw - ay * bz + az * by
+            ey = aw * by + ax * bz - ay * bw - az * bx
+            ez = aw * bz - ax * by + ay * bx - az * bw
+            k = np.where(ew >= 0.0, 2.0 * a, -2.0 * a)
+            self.q = _exp_vec(qp, (k * ex, k * ey, k * ez))
+        self.w_prev = omega
+        return self.q
 
 
 class BatchRCT:
@@ -82,12 +204,17 @@ class BatchRCT:
         self.rate_mode, self.rate_dt, self.rate_alpha, self.rate_g = dr.mode, dr._dt, dr._alpha, dr._g
         self.a_kp, self.a_kd, self.a_a, self.a_ia, self.a_c = ac.k_p, ac.k_d, ac._a, ac._inv_a, ac._c
         self.gyro_ff = ac._gyro_ff
+        self.p_lpf, self.p_est = BatchLowPass(pc._e_rate_lpf), BatchRateEstimator(pc._e_rate_est)
+        self.a_lpf, self.a_est = BatchLowPass(ac._e_w_lpf), BatchRateEstimator(ac._e_w_est)
+        self.att_filter = BatchAttitudeFilter(scalar.att_filter)
+        self.cmd_filter = BatchLowPass(scalar.cmd_filter)
         self.prioritized, self.w2_min, self.w2_max, self.inv_w2_max = (
             mx._prioritized, mx._w2_min, mx._w2_max, mx._inv_w2_max)
         self.reset()
 
     def reset(self) -> None:
-        for f in (*self.pos_filters, *self.att_filters):
+        for f in (*self.pos_filters, *self.att_filters, self.p_lpf, self.p_est, self.a_lpf, self.a_est,
+                  self.att_filter, self.cmd_filter):
             f.reset()
         z = np.zeros(self.n)
         self._q_prev: tuple | None = None
@@ -99,6 +226,10 @@ class BatchRCT:
         rp, rv = ref.pos, ref.vel
         ex, ey, ez = pos[0] - rp[0], pos[1] - rp[1], pos[2] - rp[2]
         edx, edy, edz = vel[0] - rv[0], vel[1] - rv[1], vel[2] - rv[2]
+        if self.p_lpf.w_rad_s > 0.0:
+            edx, edy, edz = self.p_lpf.update(edx, edy, edz)
+        if self.p_est.w_rad_s > 0.0:
+            edx, edy, edz = self.p_est.update((edx, edy, edz), _acc_pred(self.pos_filters))
         fx, fy, fz = self.pos_filters
         vx = fx.update(ex, edx)  # eq (27)
         vy = fy.update(ey, edy)
@@ -212,6 +343,10 @@ class BatchRCT:
             f0x = f0x + c[0] * wy * wz
             f0y = f0y + c[1] * wz * wx
             f0z = f0z + c[2] * wx * wy
+        if self.a_lpf.w_rad_s > 0.0:
+            wx_e, wy_e, wz_e = self.a_lpf.update(wx_e, wy_e, wz_e)
+        if self.a_est.w_rad_s > 0.0:
+            wx_e, wy_e, wz_e = self.a_est.update((wx_e, wy_e, wz_e), _acc_pred(self.att_filters))
         fx, fy, fz = self.att_filters
         vx = fx.update(eqx, wx_e)  # eq (31)
         vy = fy.update(eqy, wy_e)
@@ -232,7 +367,10 @@ class BatchRCT:
 
     # ------------------------------------------------------------------------------------- update
     def update(self, pos: tuple, vel: tuple, q: tuple, omega: tuple, ref: RefSample) -> tuple:
+        q = self.att_filter.update(q, omega)
         u1, _f_t, up1, up2 = self._position(pos, vel, q, ref)
+        if self.cmd_filter.w_rad_s > 0.0:
+            u1, up1, up2 = self.cmd_filter.update(u1, up1, up2)
         q_r = self._desired(up1, up2)
         w_r, w_r_dot = self._desired_rate(q_r, ref)
         u2, u3, u4 = self._attitude(q, omega, q_r, w_r, w_r_dot)
