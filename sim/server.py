@@ -38,7 +38,7 @@ from sim.autopilot import (
 from sim.params import apply_overrides
 from sim.personality import PERSONALITIES, with_actuator_mixer
 from sim.services import as_int
-from sim.streams import DEFAULT_RATES_HZ, REALISTIC_RATES_HZ, StreamSchedule
+from sim.streams import ARDUPILOT_STREAM_GROUPS, DEFAULT_RATES_HZ, REALISTIC_RATES_HZ, StreamSchedule
 from sim.truth import TruthLog
 from sim.wire import DelayedLink
 
@@ -295,6 +295,8 @@ class SimServer:
             self._on_command(out, m)
         elif mtype == "SET_MODE":
             self._on_set_mode(out, m)
+        elif mtype == "REQUEST_DATA_STREAM":
+            self._on_request_data_stream(out, m)
         elif mtype in services.HANDLED:
             if self._for_us(m) and (replies := services.answer(m, out.link.mav, self.autopilot)):
                 out.link.send(*replies)
@@ -423,6 +425,19 @@ class SimServer:
         cmd = 176 if ap.personality.px4_encoding else MSG_SET_MODE
         out.link.send(out.link.mav.command_ack_encode(cmd, result, 0, 0, m.get_srcSystem(), m.get_srcComponent()))
         self._announce(before)
+
+    def _on_request_data_stream(self, out: Output, m) -> None:
+        """REQUEST_DATA_STREAM (deprecated, still how MAVProxy and mavros ask ArduPilot): one stream group
+        (0: all) on the link it came in on at req_message_rate Hz, or off (start_stop 0). ArduPilot
+        only; PX4 ignores the message. No reply (the protocol has none)."""
+        if self.autopilot.personality.px4_encoding or not self._for_us(m):
+            return
+        groups = ARDUPILOT_STREAM_GROUPS if m.req_stream_id == 0 else \
+            {m.req_stream_id: ARDUPILOT_STREAM_GROUPS.get(m.req_stream_id, ())}
+        rate = float(m.req_message_rate) if m.start_stop else 0.0
+        for names in groups.values():
+            for name in names:
+                out.streams.set_rate_hz(name, rate)
 
     def _announce(self, before: tuple[bool, int]) -> None:
         """Clients show arming and modes from HEARTBEAT: after a change, tell them at once."""

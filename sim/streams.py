@@ -34,6 +34,15 @@ REALISTIC_RATES_HZ: dict[str, dict[str, float]] = {
                   "GLOBAL_POSITION_INT": 3.0, "ACTUATOR_CONTROL_TARGET": 0.0, "VFR_HUD": 4.0},
 }
 
+# ArduPilot's stream groups (MAV_DATA_STREAM ids of REQUEST_DATA_STREAM; GCS_Common.cpp's STREAM_*_msgs),
+# restricted to the messages the simulator streams. 0 (ALL) is every group. PX4 has no such groups.
+ARDUPILOT_STREAM_GROUPS: dict[int, tuple[str, ...]] = {
+    2: ("SYS_STATUS", "GPS_RAW_INT"),  # EXTENDED_STATUS
+    6: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),  # POSITION
+    10: ("ATTITUDE",),  # EXTRA1
+    11: ("VFR_HUD",),  # EXTRA2
+}
+
 MESSAGE_IDS: dict[str, int] = {
     "HEARTBEAT": 0,
     "SYS_STATUS": 1,
@@ -74,6 +83,12 @@ class StreamSchedule:
         self._next[name] = 0.0
         self._earliest = 0.0
         return True
+
+    def set_rate_hz(self, name: str, rate_hz: float) -> None:
+        """A stream's rate by name (0 stops it)."""
+        self.interval_s[name] = 1.0 / rate_hz if rate_hz > 0 else math.inf
+        self._next[name] = 0.0
+        self._earliest = 0.0
 
     def interval_us(self, message_id: int) -> int:
         """Current interval for MESSAGE_INTERVAL replies: -1 disabled, 0 unknown message."""

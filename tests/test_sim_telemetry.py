@@ -103,3 +103,22 @@ def test_realistic_telemetry_needs_the_realtime_clock():
     r = subprocess.run([sys.executable, "-m", "sim", "--telemetry", "realistic"], cwd=ROOT, capture_output=True,
                        text=True, timeout=60)
     assert r.returncode == 2 and "--telemetry realistic" in r.stderr and "--realtime" in r.stderr
+
+
+def test_ardupilot_stream_groups_follow_request_data_stream_and_px4_ignores_it(sim_factory):
+    ap = connect(sim_factory("--realtime", "--telemetry", "realistic", "--autopilot", "ardupilot").connect_url)
+    px4 = connect(sim_factory("--realtime", "--telemetry", "realistic").connect_url)
+    for conn in (ap, px4):
+        recv_until(conn, lambda m: m.get_type() == "HEARTBEAT")
+        conn.mav.request_data_stream_send(1, 1, ML.MAV_DATA_STREAM_EXTRA1, 50, 1)  # ATTITUDE's group at 50 Hz
+        conn.mav.request_data_stream_send(1, 1, ML.MAV_DATA_STREAM_POSITION, 10, 1)
+    time.sleep(0.3)
+    got = stamps(ap, 1.0)
+    assert interval_ms(got["ATTITUDE"]) == 20 and interval_ms(got["LOCAL_POSITION_NED"]) == 100
+    got = stamps(px4, 1.0)
+    assert interval_ms(got["ATTITUDE"]) == 10 and 33 <= interval_ms(got["LOCAL_POSITION_NED"]) <= 34  # unchanged
+    ap.mav.request_data_stream_send(1, 1, ML.MAV_DATA_STREAM_ALL, 0, 0)  # stop all groups
+    time.sleep(0.3)
+    while ap.recv_match(blocking=False) is not None:  # what was sent before the stop
+        pass
+    assert stamps(ap, 0.6)["ATTITUDE"] == []
