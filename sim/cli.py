@@ -31,8 +31,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mixer", choices=("passthrough", "quad-plus"), default="passthrough",
                    help="SET_ACTUATOR_CONTROL_TARGET group 0: per-rotor commands c_i in [0, 1] (passthrough, the "
                         "rotors profile) or PX4 <= 1.13 roll/pitch/yaw/thrust through a quad + mixer (quad-plus)")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="start value of a parameter of the personality, e.g. --param GUID_OPTIONS=8 (repeatable)")
+    p.add_argument("--param-set", dest="param_set", action="append", default=[], metavar="NAME=VALUE",
+                   help="start value of a parameter of the personality, e.g. --param-set GUID_OPTIONS=8 (repeatable)")
     p.add_argument("--telemetry", choices=("paired", "realistic"), default="paired",
                    help="paired: ATTITUDE_QUATERNION + LOCAL_POSITION_NED every control period, one stamp (exact, "
                         "lockstep); realistic (needs --realtime): each stream at the autopilot's own rate and "
@@ -157,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
                          stream_rates_hz=_parse_rates(args.stream_rate), drop_p=args.drop, autopilot=args.autopilot,
-                         mixer=args.mixer, telemetry=args.telemetry, params=parse_param_overrides(args.param),
+                         mixer=args.mixer, telemetry=args.telemetry, params=parse_param_overrides(args.param_set),
                          signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None,
                          truth_path=args.truth)
     server = SimServer(scenario, options)

@@ -10,7 +10,7 @@ The hover throttle is rctfc.actuation.hover_throttle(nominal) = m g / (4 k_fw w_
 collective thrust of SET_ATTITUDE_TARGET (rctfc/actuation.py). It is read-only: it describes the
 airframe. Timeouts, options and gains (which retune the running loops) are writable within the
 documented ranges (PARAM_SET replies with the new value, or with the unchanged value and a STATUSTEXT
-when refused, as the protocol asks). `rctfc sim --param NAME=VALUE` sets them at start.
+when refused, as the protocol asks). `rctfc sim --param-set NAME=VALUE` sets them at start.
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ class ParamTable:
 
 
 def parse_param_overrides(pairs: list[str]) -> list[tuple[str, float]]:
-    """`--param NAME=VALUE` pairs (checked against a personality's set later, by apply_overrides)."""
+    """`--param-set NAME=VALUE` pairs (checked against a personality's set later, by apply_overrides)."""
     from rctfc.errors import InputError
 
     out = []
@@ -94,7 +94,7 @@ def parse_param_overrides(pairs: list[str]) -> list[tuple[str, float]]:
         except ValueError:
             sep = ""
         if not sep:
-            raise InputError(f"--param {pair!r}: expected NAME=VALUE with a number, e.g. GUID_OPTIONS=8")
+            raise InputError(f"--param-set {pair!r}: expected NAME=VALUE with a number, e.g. GUID_OPTIONS=8")
     return out
 
 
@@ -105,11 +105,11 @@ def apply_overrides(table: ParamTable, overrides: list[tuple[str, float]], perso
     for name, value in overrides:
         if name not in table:
             names = ", ".join(p.name for p in table.params if p.writable)
-            raise InputError(f"--param {name}: not a parameter of the {personality} personality "
+            raise InputError(f"--param-set {name}: not a parameter of the {personality} personality "
                              f"(allowed: {names})")
         refused = table.set(name, value)
         if refused is not None:
-            raise InputError(f"--param {refused}")
+            raise InputError(f"--param-set {refused}")
 
 
 def build_params(personality: str, nominal: VehicleParams, autopilot) -> ParamTable:

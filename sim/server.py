@@ -69,7 +69,7 @@ class SimOptions:
     mixer: str = "passthrough"  # SET_ACTUATOR_CONTROL_TARGET: per-rotor (passthrough) | PX4 group 0 (quad-plus)
     truth_path: str | None = None  # write the true state of every control step here (sim/truth.py)
     telemetry: str = "paired"  # paired: the state pair every tick | realistic: streams at their own rates
-    params: list[tuple[str, float]] = field(default_factory=list)  # start values (--param NAME=VALUE)
+    params: list[tuple[str, float]] = field(default_factory=list)  # start values (--param-set NAME=VALUE)
 
 
 class Output:

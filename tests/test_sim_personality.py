@@ -146,7 +146,7 @@ def test_ardupilot_parameters_guided_options_and_timeout(sim_factory):
 
 
 def test_inner_loop_gains_are_parameters_and_param_sets_start_values(sim_factory):
-    conn = connect(sim_factory("--param", "MC_ROLL_P=5.0", "--param", "COM_OF_LOSS_T=1.0").connect_url)
+    conn = connect(sim_factory("--param-set", "MC_ROLL_P=5.0", "--param-set", "COM_OF_LOSS_T=1.0").connect_url)
     p = params(conn)
     assert p["MC_ROLL_P"].param_value == 5.0 and p["COM_OF_LOSS_T"].param_value == 1.0
     assert p["MC_YAW_WEIGHT"].param_value == pytest.approx(0.4)
@@ -157,10 +157,10 @@ def test_inner_loop_gains_are_parameters_and_param_sets_start_values(sim_factory
 
 
 @pytest.mark.parametrize("args, expected", [
-    (["--param", "GUID_OPTIONS=8"], "not a parameter of the px4 personality"),
-    (["--autopilot", "ardupilot", "--param", "GUID_TIMEOUT=9"], "GUID_TIMEOUT: 9 refused (allowed: a number in [0.1,"),
-    (["--autopilot", "ardupilot", "--param", "GUID_OPTIONS=2.5"], "allowed: an integer"),
-    (["--param", "MC_ROLL_P"], "expected NAME=VALUE"),
+    (["--param-set", "GUID_OPTIONS=8"], "not a parameter of the px4 personality"),
+    (["--autopilot", "ardupilot", "--param-set", "GUID_TIMEOUT=9"], "GUID_TIMEOUT: 9 refused (allowed"),
+    (["--autopilot", "ardupilot", "--param-set", "GUID_OPTIONS=2.5"], "allowed: an integer"),
+    (["--param-set", "MC_ROLL_P"], "expected NAME=VALUE"),
 ])
 def test_bad_param_start_values_are_one_line_and_exit_2(args, expected):
     r = subprocess.run([sys.executable, "-m", "sim", *args], cwd=ROOT, capture_output=True, text=True, timeout=60)

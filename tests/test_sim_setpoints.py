@@ -231,7 +231,7 @@ def test_px4_attitude_setpoints_that_stop_trigger_the_offboard_loss_failsafe(sim
     text = (ROOT / "sim" / "scenarios" / "nominal.yaml").read_text()
     scenario = tmp_path / "delayed.yaml"
     scenario.write_text(text.replace("  actuator_delay_s: 0.0 ", f"  actuator_delay_s: {delay_s} "))
-    sim, conn = start(sim_factory, "--param", "COM_OF_LOSS_T=1.0", "--scenario", str(scenario))
+    sim, conn = start(sim_factory, "--param-set", "COM_OF_LOSS_T=1.0", "--scenario", str(scenario))
     hover = read_param(conn, "MPC_THR_HOVER")
 
     def setpoint(att, pos):
