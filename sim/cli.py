@@ -153,6 +153,11 @@ def run(args: argparse.Namespace) -> int:
     if scenario.sensor_jitter_s > 0 and args.telemetry != "realistic":
         print(f"rctfc sim: note: {scenario.name}: transport.sensor_jitter_s applies only with --telemetry realistic",
               file=sys.stderr)
+    state_rates = [n for n in _parse_rates(args.stream_rate) if n in ("ATTITUDE_QUATERNION", "LOCAL_POSITION_NED")]
+    if state_rates and args.telemetry != "realistic":
+        print(f"rctfc sim: note: --stream-rate {', '.join(state_rates)}: the controller link gets the paired state "
+              "every control period; these rates apply there only with --telemetry realistic (ground stations: "
+              "always)", file=sys.stderr)
     options = SimOptions(link_url=args.link, gcs_urls=args.gcs, lockstep=args.lockstep, speed=args.speed or 1.0,
                          duration_s=args.duration, system_id=args.system_id, home=_parse_home(args.home),
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,

@@ -122,3 +122,16 @@ def test_ardupilot_stream_groups_follow_request_data_stream_and_px4_ignores_it(s
     while ap.recv_match(blocking=False) is not None:  # what was sent before the stop
         pass
     assert stamps(ap, 0.6)["ATTITUDE"] == []
+
+
+def test_the_issues_stream_rates_reach_the_controller_only_with_realistic_telemetry(sim_factory):
+    """Issue 11: `--rate ATTITUDE_QUATERNION=250 --rate LOCAL_POSITION_NED=50` used to leave the controller
+    on the paired 1 kHz state."""
+    rates = ("--stream-rate", "ATTITUDE_QUATERNION=250", "--stream-rate", "LOCAL_POSITION_NED=50")
+    conn = connect(sim_factory("--realtime", "--telemetry", "realistic", *rates).connect_url)
+    recv_until(conn, lambda m: m.get_type() == "HEARTBEAT")
+    got = stamps(conn, 1.0)
+    assert interval_ms(got["ATTITUDE_QUATERNION"]) == 4 and interval_ms(got["LOCAL_POSITION_NED"]) == 20
+    r = subprocess.run([sys.executable, "-m", "sim", "--realtime", "--duration", "0.01", *rates], cwd=ROOT,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and "apply there only with --telemetry realistic" in r.stderr
