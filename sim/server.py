@@ -477,6 +477,8 @@ class SimServer:
             "mixer": self.options.mixer,
             "guided_timeouts": self.autopilot.guided_timeouts,
             "telemetry": self.options.telemetry,
+            "wire": None if self.wire is None else {"latency_s": self.wire.latency_s, "jitter_s": self.wire.jitter_s,
+                                                    "datagrams": self.wire.delayed},
             "stream_rates_hz": {n: (0.0 if math.isinf(iv) else 1.0 / iv) for n, iv in
                                 self.controller.streams.interval_s.items()},
             "crash": self.autopilot.crash_reason,

@@ -59,3 +59,14 @@ def test_ardupilot_attitude_hover_flies_and_lands(tmp_path):
     assert run["summary"]["tracking_true"]["rms_norm_m"] < 0.05
     assert sim["position_ned_m"][2] > -0.05  # back on the ground
     assert sim["mode"] == "LAND"  # handed to the autopilot's land mode at the end
+
+
+@pytest.mark.parametrize("autopilot, output", [("px4", "attitude"), ("ardupilot", "rates")])
+def test_hover_behind_a_companion_link_with_estimator_lag_latency_and_jitter(tmp_path, autopilot, output):
+    """sim/scenarios/companion_link.yaml: EKF-like noise and 10 ms lag, 5 ms link latency + 5 ms jitter."""
+    run, sim, _ = fly(tmp_path, "hover", autopilot, output, "--scenario", "companion_link", "--duration", "8")
+    check_sim(sim, autopilot, output)
+    assert sim["wire"]["latency_s"] == 0.005 and sim["wire"]["jitter_s"] == 0.005 and sim["wire"]["datagrams"] > 500
+    summary = run["summary"]
+    assert summary["clock"]["timesync_rtt_s"] >= 0.005  # the controller sees the link's latency
+    assert summary["tracking_true"]["rms_norm_m"] < 0.05
