@@ -148,12 +148,10 @@ def scenario_for(spec: SweepSpec, cell: dict[str, Any], d: dict[str, Any]) -> An
 
 
 def plan_chunks(spec: SweepSpec) -> list[tuple[int, int, int]]:
-    """(cell, first run, end run) for every chunk, in a fixed order."""
-    out = []
-    for c in range(len(cells(spec))):
-        for a in range(0, spec.n, spec.chunk):
-            out.append((c, a, min(a + spec.chunk, spec.n)))
-    return out
+    """(cell, first run, end run) for every chunk, run-major: every cell's first chunk, then every cell's
+    second, ..., so that the finished part of an interrupted sweep is a paired comparison of its first runs."""
+    return [(c, a, min(a + spec.chunk, spec.n)) for a in range(0, spec.n, spec.chunk)
+            for c in range(len(cells(spec)))]
 
 
 def run_chunk(task: tuple[SweepSpec, int, int, int]) -> tuple[tuple[int, int, int], list[dict[str, Any]]]:
