@@ -77,6 +77,12 @@ def test_check_rejects_bad_specs_with_one_line(tmp_path: Path, capsys, bad: str,
     assert not out.exists()  # nothing created before the input is valid
 
 
+def test_duration_before_the_metrics_window_is_refused(tmp_path: Path, capsys) -> None:
+    p = _spec(tmp_path)
+    assert main(["sweep", "check", str(p), "--duration", "0.4"]) == 2
+    assert "ends before the metrics start at 0.5 s" in capsys.readouterr().err
+
+
 def test_check_accepts_spec_and_reports_the_plan(tmp_path: Path, capsys) -> None:
     assert main(["sweep", "check", str(_spec(tmp_path))]) == 0
     assert "4 cell(s) x 4 runs" in capsys.readouterr().out
@@ -147,3 +153,19 @@ def test_replay_flies_the_run_through_real_processes(tmp_path: Path) -> None:
     # the lockstep processes fly what the batch flew (float32 state, same plant, disturbance and seed)
     assert math.isclose(flown["rms_norm_m"], float(row["rms_norm_m"]), rel_tol=1e-3, abs_tol=1e-5), (flown, row)
     assert sys.executable  # the replay started rctfc from the running interpreter
+
+
+def test_recommended_g_tau_follows_the_stability_check_per_rate() -> None:
+    from rctfc.control.rct_config import PRESETS
+    from rctfc.study.ratestudy import stability_issues
+    from rctfc.sweep.runs import controller_options
+    from rctfc.sweep.spec import ControllerEntry
+    from sim.scenario import load_scenario
+
+    nominal = load_scenario("paper").nominal
+    entry = ControllerEntry("r", "rct", {"preset": "paper", "g_tau": "recommended"})
+    paper = tuple(PRESETS["paper"]["g_tau"])
+    assert stability_issues(nominal, 250, preset="paper")  # the paper's g_tau is refused at 250 Hz
+    at250 = controller_options(entry, nominal, 250)["g_tau"]
+    assert tuple(at250) != paper and not stability_issues(nominal, 250, preset="paper", g_tau=at250)
+    assert tuple(controller_options(entry, nominal, 1000)["g_tau"]) == paper

@@ -1,11 +1,12 @@
-"""Monte Carlo study of the paper scenario (rctfc/study/montecarlo.py): N random plants per controller.
+"""The paper Monte Carlo, as a sweep: sweeps/paper_mc.yaml through `rctfc sweep` (batched closed loop).
 
     python tools/montecarlo.py [-n 50] [--seed 0] [--duration S] [--out results/montecarlo]
-                                              [--controllers rct,rct_off,pid,se3] [--processes P]
-                                              [--scenario paper] [--onset ramp|step] [--stem NAME]
+                               [--controllers rct,rct_off,pid,se3] [--engine local|dask] [--workers P]
+                               [--scenario paper] [--onset ramp|step] [--exact-state] [--stem montecarlo]
 
-Writes OUT/montecarlo.json (every run), OUT/montecarlo.md (the table) and OUT/montecarlo_hist.png, and
-prints the table with the wall time (speed is measured here, never asserted in tests).
+The same as `rctfc sweep sweeps/paper_mc.yaml --n N --duration S --seed K --engine E --out DIR` with the
+spec's controllers, scenario, onset or float32 state replaced when asked. OUT gets the sweep's runs.csv,
+summary.json, summary.md, cdf.png (rctfc/sweep/engine.py) and STEM.md, a copy of the summary table.
 """
 
 from __future__ import annotations
@@ -14,43 +15,65 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import yaml
 
-from rctfc.errors import RctfcError  # noqa: E402
-from rctfc.study.montecarlo import DEFAULT_CONTROLLERS, markdown, run_monte_carlo, write_outputs  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
-STEM = "montecarlo"
+from rctfc.errors import InputError, RctfcError  # noqa: E402
+from rctfc.sweep.engine import run_sweep  # noqa: E402
+from rctfc.sweep.spec import parse_spec  # noqa: E402
+
+SPEC = ROOT / "sweeps" / "paper_mc.yaml"
+
+
+def spec_text(controllers: str | None, scenario: str | None, onset: str | None, exact: bool) -> str:
+    """paper_mc.yaml with the asked replacements (the text the output folder records)."""
+    doc = yaml.safe_load(SPEC.read_text())
+    if controllers:
+        want = [c.strip() for c in controllers.split(",") if c.strip()]
+        known = {c["label"]: c for c in doc["controllers"]}
+        bad = [c for c in want if c not in known]
+        if bad:
+            raise InputError(f"--controllers: {bad[0]!r} unknown (allowed: {', '.join(known)})")
+        doc["controllers"] = [known[c] for c in want]
+    if scenario:
+        doc["scenario"] = scenario
+    if onset:
+        doc["vary"]["disturbance"]["onset"] = onset
+    if exact:
+        doc["float32_state"] = False
+    return yaml.safe_dump(doc, sort_keys=False)
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("-n", type=int, default=50, help="random plants (runs per controller), default 50")
-    p.add_argument("--seed", type=int, default=0, help="study seed (draws depend only on seed and run index)")
-    p.add_argument("--duration", type=float, default=None, help="seconds per flight (default: the mission's, 30)")
-    p.add_argument("-o", "--out", default="results/montecarlo",
-                   help="output folder (default results/montecarlo; --out docs/results: the shipped ones)")
-    p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
-                   help=f"comma-separated, from {', '.join(DEFAULT_CONTROLLERS)}")
-    p.add_argument("--processes", type=int, default=None, help="worker processes (default: all cores)")
-    p.add_argument("--exact-state", action="store_true",
-                   help=f"controller sees exact doubles, not float32 as over MAVLink (outputs {STEM}_exact.*)")
-    p.add_argument("--scenario", default="paper", help="base scenario (default paper; e.g. paper_mocap)")
-    p.add_argument("--onset", choices=("ramp", "step"), default="ramp",
-                   help="disturbance onset: ramped in over 2 s (default) or steps at t = 0")
-    p.add_argument("--stem", default=None, help=f"output file stem (default {STEM}[_exact])")
+    p.add_argument("-n", "--n", type=int, default=None, help="random plants (runs per controller), default 50")
+    p.add_argument("--seed", type=int, default=None, help="seed of the draws (default 0)")
+    p.add_argument("--duration", type=float, default=None, help="seconds per flight (default 30)")
+    p.add_argument("-o", "--out", default="results/montecarlo", help="output folder (default results/montecarlo)")
+    p.add_argument("--controllers", default=None, help="comma-separated labels of the spec (rct,rct_off,pid,se3)")
+    p.add_argument("--engine", default="local", choices=("local", "dask"))
+    p.add_argument("--workers", "--processes", dest="workers", type=int, default=None,
+                   help="worker processes (default: all cores)")
+    p.add_argument("--exact-state", action="store_true", help="controller sees exact doubles, not float32")
+    p.add_argument("--scenario", default=None, help="base scenario (default paper; e.g. paper_mocap)")
+    p.add_argument("--onset", choices=("ramp", "step"), default=None, help="disturbance onset (default ramp)")
+    p.add_argument("--stem", default="montecarlo", help="name of the table copy STEM.md (default montecarlo)")
     args = p.parse_args(argv)
     try:
-        result = run_monte_carlo(n=args.n, seed=args.seed, duration_s=args.duration, processes=args.processes,
-                                 float32_state=not args.exact_state, scenario=args.scenario, onset=args.onset,
-                                 controllers=tuple(c.strip() for c in args.controllers.split(",") if c.strip()))
-        stem = args.stem or (f"{STEM}_exact" if args.exact_state else STEM)
-        paths = write_outputs(result, args.out, stem=stem)
+        text = spec_text(args.controllers, args.scenario, args.onset, args.exact_state)
+        spec = parse_spec(text, str(SPEC.relative_to(ROOT)), SPEC.parent)
+        spec = spec.with_overrides(n=args.n, duration_s=args.duration, seed=args.seed)
+        out = Path(args.out)
+        run_sweep(spec, out, text, engine=args.engine, workers=args.workers)
     except RctfcError as e:
         print(f"montecarlo: error: {e}", file=sys.stderr)
         return e.exit_code
-    print(markdown(result))
-    for path in paths:
-        print(path)
+    table = (out / "summary.md").read_text()
+    (out / f"{args.stem}.md").write_text(table)
+    print(table, end="")
+    print(f"{out}/runs.csv, summary.json, summary.md, {args.stem}.md")
     return 0
 
 

@@ -43,9 +43,10 @@ def run(args: argparse.Namespace) -> int:
     if args.target == "check":
         if len(args.rest) != 1:
             raise InputError("sweep check: expected one SPEC.yaml")
-        spec = load_spec(args.rest[0])
-        _overrides(spec, args)
-        from rctfc.sweep.runs import cells
+        spec = _overrides(load_spec(args.rest[0]), args)
+        from rctfc.sweep.runs import cells, check_plan
+
+        check_plan(spec)
 
         nc = len(cells(spec))
         print(f"{args.rest[0]}: OK: {spec.name}: {nc} cell(s) x {spec.n} runs = {nc * spec.n} flights of "

@@ -24,7 +24,7 @@ from typing import Any
 
 from rctfc.errors import InputError
 from rctfc.sweep import report
-from rctfc.sweep.runs import cells, columns, plan_chunks, run_chunk
+from rctfc.sweep.runs import cells, check_plan, columns, plan_chunks, run_chunk
 from rctfc.sweep.spec import SweepSpec
 
 ENGINES = ("local", "dask")
@@ -100,6 +100,7 @@ def run_sweep(spec: SweepSpec, out: Path, spec_text: str, *, engine: str = "loca
     if address and engine != "dask":
         raise InputError("--address: needs --engine dask")
     workers = workers or os.cpu_count() or 1
+    check_plan(spec)
     done = prepare_out(spec, out, spec_text)
     cols = columns(spec)
     todo = [(spec, c, a, b) for c, a, b in plan_chunks(spec) if _chunk_name(c, a) not in done]

@@ -98,6 +98,15 @@ def metrics_from(spec: SweepSpec, mission: str) -> float:
     return float(getattr(trajectory(mission), "metrics_from_s", 0.0))
 
 
+def check_plan(spec: SweepSpec) -> None:
+    """What the spec cannot show alone: every mission's metrics window must start before the end."""
+    for m in spec.missions:
+        t = metrics_from(spec, m)
+        if t >= spec.duration_s:
+            raise InputError(f"{spec.source}: duration_s: {spec.duration_s:g} s ends before the metrics start at "
+                             f"{t:g} s ({Path(m).name}) (allowed: duration_s > metrics_from_s)")
+
+
 def _scale_signal(s: Any, k: float) -> Any:
     if k == 1.0 or s.type == "none":
         return s
@@ -170,7 +179,8 @@ def run_chunk(task: tuple[SweepSpec, int, int, int]) -> tuple[tuple[int, int, in
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ctrl = make_batch_controller(entry.controller, scs[0].nominal, rate, len(scs), **entry.options)
+            options = controller_options(entry, scs[0].nominal, rate)
+            ctrl = make_batch_controller(entry.controller, scs[0].nominal, rate, len(scs), **options)
     except InputError as e:
         for row in rows:
             row.update(status="refused", failed=True, reason=str(e))
@@ -204,6 +214,22 @@ def run_chunk(task: tuple[SweepSpec, int, int, int]) -> tuple[tuple[int, int, in
         row.update(status=status, failed=status != "ok", reason=reason,
                    crash_t_s=float(res.crash_t_s[i]) if code else math.nan)
     return (c, a, b), rows
+
+
+def controller_options(entry: Any, nominal: Any, rate_hz: int) -> dict[str, Any]:
+    """The entry's options at this rate; `g_tau: recommended` becomes the option set's own g_tau with every
+    axis the controller's discrete stability check flags replaced by the g it recommends at this rate (as
+    the rate study, rctfc/study/ratestudy.py)."""
+    opts = dict(entry.options)
+    if opts.get("g_tau") == "recommended":
+        from rctfc.control.rct_config import RCTConfig
+        from rctfc.study.ratestudy import recommended_g_tau
+
+        del opts["g_tau"]
+        base = tuple(RCTConfig.from_options(**{k: v for k, v in opts.items() if k != "on_unstable"}).g_tau)
+        opts["g_tau"] = recommended_g_tau(nominal, rate_hz, base, **{k: v for k, v in opts.items()
+                                                                     if k != "on_unstable"})
+    return opts
 
 
 def _row_base(spec: SweepSpec, c: int, cell: dict[str, Any], entry: Any, r: int, d: dict[str, Any]) -> dict:

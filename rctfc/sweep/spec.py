@@ -15,7 +15,9 @@ Keys (see sweeps/*.yaml for examples):
     mission: path, or a list of paths (grid); relative paths are from the spec file, then the repo
     duration_s, metrics_from_s (default: the mission's metrics_from_s), n (runs per cell), seed
     chunk: runs per task (default 500), float32_state (default true: the state as MAVLink carries it)
-    controllers: list of {label, controller: rct|pid|se3, options: {...}}
+    controllers: list of {label, controller: rct|pid|se3, options: {...}}; for rct, `g_tau: recommended` is
+        the options' own g_tau with each axis the stability check flags at the cell's rate replaced by
+        the g it recommends (the rate study's "recommended g_tau")
     control_rate_hz: a number or a grid
     vary.vehicle.<param>: factor on the nominal value (true/nominal), for mass_kg, jx_kg_m2, jy_kg_m2,
         jz_kg_m2, arm_length_m, k_fm_m, k_fw_n_s2; replaces the scenario's uncertainty for that parameter
@@ -240,8 +242,16 @@ def _controllers(r: _Reader, node: Node, sc: Any) -> tuple[ControllerEntry, ...]
             if not isinstance(onode, MappingNode):
                 r.fail(onode, f"{path}.options", "expected a mapping of controller options")
             options = yaml.safe_load(yaml.serialize(onode)) or {}
+        check = dict(options)
+        if name == "rct" and check.get("g_tau") == "recommended":  # resolved per rate (runs.controller_options)
+            del check["g_tau"]
+            check["on_unstable"] = "warn"
         try:
-            make_batch_controller(name, sc.nominal, sc.control_rate_hz, 1, **options)
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                make_batch_controller(name, sc.nominal, sc.control_rate_hz, 1, **check)
         except InputError as e:
             r.fail(m.get("options", m["controller"])[1], f"{path}.options", str(e))
         out.append(ControllerEntry(label, name, options))
