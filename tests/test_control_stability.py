@@ -5,12 +5,15 @@ from __future__ import annotations
 import math
 import warnings
 
+import numpy as np
 import pytest
 
 from rctfc.control import make_controller
 from rctfc.control.rct_filter import RCTFilter
 from rctfc.control.stability import (
+    MAX_GT,
     LoopModel,
+    input_gain_range,
     is_stable,
     loop_matrix,
     max_stable_g,
@@ -96,3 +99,52 @@ def test_zoh_error_form_needs_about_515_hz_for_g_500():
     r = min_rate_hz(500.0, KP, KD, LoopModel("error"))
     assert r is not None and 450.0 < r < 600.0
     assert math.isfinite(r)
+
+
+def test_input_gain_range_follows_the_parameter_uncertainty():
+    """+-40 % on every parameter independently: roll/pitch/yaw l k_fw / J spans 0.26..3.27, position
+    k_fw / m 0.43..2.33 (issue 12: the fixed 0.5..2 missed most of it)."""
+    lo, hi = input_gain_range("g_tau[x]", 0.4)
+    assert lo == pytest.approx(0.36 / 1.4) and hi == pytest.approx(1.96 / 0.6)
+    assert input_gain_range("g_p[z]", 0.4) == pytest.approx((0.6 / 1.4, 1.4 / 0.6))
+    p = VehicleParams()
+    make_controller("rct", p, 1000.0)  # the default covers +-40 % at 1 kHz
+    with pytest.raises(InputError, match=r"true/nominal gain 0.0\d+\.\.\d+"):
+        make_controller("rct", p, 1000.0, stability_uncertainty=0.8, g_tau=500)
+
+
+def test_accepted_rates_are_monotonic_with_the_g_t_bound():
+    """The paper's g_tau = 500 used to pass at 100 and 150 Hz (g T = 5, 3.3: a degenerate one-sample
+    filter) and fail at 200 and 250 Hz; with g T <= MAX_GT every rate below the first refusal is refused."""
+    p = VehicleParams()
+    ok = []
+    for rate in (100.0, 150.0, 200.0, 250.0, 500.0, 1000.0):
+        try:
+            make_controller("rct", p, rate, preset="paper")
+            ok.append(rate)
+        except InputError:
+            pass
+    assert ok == [500.0, 1000.0]
+    assert 500.0 / 150.0 > MAX_GT
+
+
+def test_delay_boundary_of_the_check_holds_in_the_nonlinear_loop():
+    """Default gains, input gain 1 (the paper scenario's roll/pitch): the check accepts 24 ms of round-trip
+    delay and refuses 28 ms; flown with that actuator delay the nonlinear loop is quiet at 24 ms and
+    saturates in a limit cycle at 28 ms (measured: 0 % / 63 % of the cycles)."""
+    import dataclasses
+
+    from rctfc.closed_loop import SineReference, run_closed_loop
+    from sim.scenario import load_scenario
+
+    paper = load_scenario("paper")
+    make_controller("rct", paper.nominal, 1000.0, stability_rho=(1.0, 1.0), stability_delay_s=0.024)
+    with pytest.raises(InputError, match="g_tau"):
+        make_controller("rct", paper.nominal, 1000.0, stability_rho=(1.0, 1.0), stability_delay_s=0.028)
+    sat = {}
+    for d in (0.024, 0.028):
+        sc = dataclasses.replace(paper, actuator_delay_s=d)
+        r = run_closed_loop(sc, make_controller("rct", paper.nominal, 1000.0), SineReference(duration_s=12.0), 12.0)
+        assert r.crashed is None
+        sat[d] = float(np.mean(r.saturated[r.t >= 6.0]))
+    assert sat[0.024] < 0.01 and sat[0.028] > 0.3

@@ -26,7 +26,7 @@ from rctfc.control.desired_attitude import DesiredAttitude, DesiredRate
 from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
 from rctfc.control.rct_config import RCTConfig
-from rctfc.control.stability import ChannelIssue, LoopModel, check_channels
+from rctfc.control.stability import ChannelIssue, LoopModel, check_channels, input_gain_range
 from rctfc.control.state_filter import AttitudeFilter, LowPass
 from rctfc.errors import InputError
 from rctfc.types import ControlOutput, RefSample, VehicleState
@@ -78,20 +78,26 @@ class RCTController:
 
     @staticmethod
     def _check_stability(cfg: RCTConfig, rate: float) -> list[ChannelIssue]:
+        """Each channel's discretised loop (stability.py) over its input-gain range: cfg.stability_rho if
+        given, else input_gain_range(channel, cfg.stability_uncertainty); delay from both delay options."""
         pkp, pkd = cfg.position_gains()
         akp, akd = cfg.attitude_gains()
         chans = [(f"g_p[{a}]", cfg.g_p[i], pkp[i], pkd[i]) for i, a in enumerate("xyz")]
         if cfg.stages == "all":  # with 'position' the autopilot's attitude loop replaces eqs 28-31
             chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz")]
-        model = LoopModel(
-            cfg.rct_form, cfg.rct_hold, cfg.stability_rho, cfg.stability_delay_steps, cfg.rct_enabled
-        )
-        issues = check_channels(chans, rate, model)
+        delay = cfg.stability_delay_steps + round(cfg.stability_delay_s * rate)
+        fixed = cfg.stability_rho != (0.0, 0.0)
+        issues: list[ChannelIssue] = []
+        ranges = []
+        for ch in chans:
+            rho = cfg.stability_rho if fixed else input_gain_range(ch[0], cfg.stability_uncertainty)
+            ranges.append(rho)
+            issues += check_channels([ch], rate, LoopModel(cfg.rct_form, cfg.rct_hold, rho, delay, cfg.rct_enabled))
         if issues:
-            lo, hi = cfg.stability_rho
+            lo, hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
             msg = (
                 f"rct: discretised loop unstable at {rate:g} Hz (form {cfg.rct_form}, hold {cfg.rct_hold}, "
-                f"true/nominal gain {lo:g}..{hi:g}, delay {cfg.stability_delay_steps}): "
+                f"true/nominal gain {lo:.3g}..{hi:.3g}, delay {delay} samples): "
                 + "; ".join(i.describe() for i in issues)
                 + " (option on_unstable=warn flies anyway)"
             )

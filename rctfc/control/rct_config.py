@@ -33,6 +33,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "pos_kp": (2.0, 2.0, 10.0), "pos_kd": (1.0, 1.0, 25.0), "g_tau": (500.0, 500.0, 100.0),
         "acc_ff": False, "vel_err_filter_rad_s": 0.0, "rate_err_filter_rad_s": 0.0, "att_filter_rad_s": 0.0,
         "cmd_filter_rad_s": 0.0, "vel_err_estimator_rad_s": 0.0, "rate_err_estimator_rad_s": 0.0,
+        "stability_rho": (0.5, 2.0),
     },
 }
 
@@ -153,9 +154,16 @@ class RCTConfig:
         ON_UNSTABLE,
     )
     stability_rho: tuple[float, float] = _f(
-        (0.5, 2.0), "range of true/nominal input-gain ratio the discrete stability check must cover"
+        (0.0, 0.0), "range of true/nominal input-gain ratio the discrete stability check must cover, every "
+        "channel (0, 0 = per channel from stability_uncertainty; paper preset: 0.5, 2)"
+    )
+    stability_uncertainty: float = _f(
+        0.4, "each plant parameter (m, J, l, k_fm, k_fw) within nominal x (1 +- this), independently: the "
+        "check covers the input-gain range that follows per channel (stability.input_gain_range)"
     )
     stability_delay_steps: int = _f(0, "samples of transport delay assumed by the stability check")
+    stability_delay_s: float = _f(
+        0.0, "round-trip transport delay (s) assumed by the stability check, added to stability_delay_steps")
     stages: str = _f(
         "all",
         "stages that run offboard: 'all' (output rotors, px4-actuators) or 'position' (output attitude, "
@@ -218,12 +226,19 @@ class RCTConfig:
         if not 0.0 < self.r33_floor <= 1.0:
             raise InputError(f"rct: option r33_floor = {self.r33_floor!r} invalid (allowed: 0 < x <= 1)")
         lo, hi = self.stability_rho
-        if not 0.0 < lo <= hi:
-            raise InputError(f"rct: option stability_rho = {self.stability_rho!r} invalid (allowed: 0 < lo <= hi)")
-        if not 0 <= self.stability_delay_steps <= 10:
+        if not ((lo == hi == 0.0) or 0.0 < lo <= hi):
             raise InputError(
-                f"rct: option stability_delay_steps = {self.stability_delay_steps!r} invalid (allowed: 0..10)"
+                f"rct: option stability_rho = {self.stability_rho!r} invalid (allowed: 0 < lo <= hi, or 0, 0)")
+        if not 0.0 <= self.stability_uncertainty < 1.0:
+            raise InputError(f"rct: option stability_uncertainty = {self.stability_uncertainty!r} invalid "
+                             "(allowed: 0 <= x < 1)")
+        if not 0 <= self.stability_delay_steps <= 100:
+            raise InputError(
+                f"rct: option stability_delay_steps = {self.stability_delay_steps!r} invalid (allowed: 0..100)"
             )
+        if not 0.0 <= self.stability_delay_s <= 0.1:
+            raise InputError(
+                f"rct: option stability_delay_s = {self.stability_delay_s!r} invalid (allowed: 0..0.1 s)")
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)

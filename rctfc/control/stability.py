@@ -26,6 +26,17 @@ from rctfc.control.rct_filter import RCTFilter
 
 N_RHO = 9
 RECOMMEND_MARGIN = 0.8  # recommended g = margin * largest stable g
+MAX_GT = 1.5  # g T above this is refused: the discretised filter is no longer Phi (see module docstring)
+
+
+def input_gain_range(channel: str, u: float) -> tuple[float, float]:
+    """True/nominal input-gain range of a channel when every parameter lies in nominal x [1 - u, 1 + u]
+    independently: x/y/z position a_f f_T ~ k_fw / m; roll/pitch l k_fw / J; yaw k_fm k_fw / J_z (eqs 5, 12,
+    25, 28). Two factors up, one down: [(1-u)^2/(1+u), (1+u)^2/(1-u)] (0.26..3.27 at 40 %), one over one
+    for position [(1-u)/(1+u), (1+u)/(1-u)] (0.43..2.33)."""
+    if channel.startswith("g_p"):
+        return ((1.0 - u) / (1.0 + u), (1.0 + u) / (1.0 - u))
+    return ((1.0 - u) ** 2 / (1.0 + u), (1.0 + u) ** 2 / (1.0 - u))
 
 
 @dataclass(frozen=True)
@@ -81,9 +92,14 @@ def worst_radius(g: float, k_p: float, k_d: float, rate_hz: float, model: LoopMo
 
 
 def is_stable(g: float, k_p: float, k_d: float, rate_hz: float, model: LoopModel = LoopModel()) -> bool:
-    """Asymptotically stable for every rho of the grid? The stable set is not always an interval in g
-    or in the rate (form 'rate' at large g T becomes a deadbeat estimator and is stable again), so the
-    searches below walk from the safe end instead of bisecting blindly."""
+    """Asymptotically stable for every rho of the grid, with g T <= MAX_GT? Without that bound the
+    stable set was not an interval in the rate: at g T >> 1 (a = exp(-g T) ~ 0) the ZOH chains settle
+    within one sample, so the filter is a one-sample-delayed estimate Delta_k ~ e''_{k-1} - w_{k-1} rather
+    than Phi with bandwidth g, and that loop is stable again (the paper's g_tau = 500 passed at 100 and
+    150 Hz, g T = 5 and 3.3, but not at 200 and 250 Hz, g T = 2.5 and 2). The bound refuses the
+    degenerate regime, so the set of accepted rates is monotonic."""
+    if model.rct and g / rate_hz > MAX_GT:
+        return False
     return worst_radius(g, k_p, k_d, rate_hz, model) < 1.0 - 1e-9
 
 
@@ -119,7 +135,7 @@ def recommend_g(k_p: float, k_d: float, rate_hz: float, model: LoopModel = LoopM
     return RECOMMEND_MARGIN * max_stable_g(k_p, k_d, rate_hz, model)
 
 
-def min_rate_hz(g: float, k_p: float, k_d: float, model: LoopModel = LoopModel(),
+def min_rate_hz(g: float, k_p: float, k_d: float, model: LoopModel = LoopModel(),  # noqa: B008
                 rate_hi: float = 100_000.0) -> float | None:
     """Lowest control rate (Hz) from which up to rate_hi g is stable at every rate; None if none."""
     return _last_ok(rate_hi, 1 / 1.05, 1.0, lambda r: is_stable(g, k_p, k_d, r, model))
