@@ -75,22 +75,29 @@ def check_actuator_command(msg, system_id: int, group0: bool = False) -> str | N
 def check_attitude_target(msg, system_id: int, px4: bool) -> str | None:
     """Validate SET_ATTITUDE_TARGET (#82). Returns None if valid, else the reason.
 
-    Every used field finite; q within 10 % of unit norm; thrust in [0, 1] (no reverse thrust). Refused
-    as 'unsupported': neither an attitude nor all three body rates; on ArduPilot a message without
+    Every field in use finite (ignored ones may hold NaN, as MAVSDK sends them); q within 10 % of unit
+    norm; thrust in [0, 1] (no reverse thrust). Refused as 'unsupported': neither an attitude nor the
+    body rates (PX4 needs roll and pitch rate, ArduPilot all three); on ArduPilot a message without
     thrust (IGNORE_THROTTLE), which ArduPilot Copter ignores."""
     if msg.target_system != system_id or msg.target_component not in (0, 1):
         return "target"
     mask = msg.type_mask
-    values = [msg.thrust, msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate, *msg.q]
+    values = [] if mask & IGNORE_ATTITUDE else list(msg.q)  # only the fields in use (ignored ones may be NaN)
+    for bit, v in ((IGNORE_ROLL_RATE, msg.body_roll_rate), (IGNORE_PITCH_RATE, msg.body_pitch_rate),
+                   (IGNORE_YAW_RATE, msg.body_yaw_rate)):
+        if not mask & bit:
+            values.append(v)
     if mask & THRUST_BODY_SET:
         values += list(msg.thrust_body)
+    elif not mask & IGNORE_THROTTLE:
+        values.append(msg.thrust)
     if not all(math.isfinite(v) for v in values):
         return "non_finite"
     if not mask & IGNORE_ATTITUDE:
         n2 = sum(v * v for v in msg.q)
         if not 0.81 <= n2 <= 1.21:
             return "range"
-    elif mask & (IGNORE_ROLL_RATE | IGNORE_PITCH_RATE | IGNORE_YAW_RATE):
+    elif mask & (IGNORE_ROLL_RATE | IGNORE_PITCH_RATE) or (mask & IGNORE_YAW_RATE and not px4):
         return "unsupported"
     if mask & IGNORE_THROTTLE and not px4:
         return "unsupported"
@@ -225,14 +232,15 @@ class Autopilot:
         """A validated SET_ATTITUDE_TARGET, read as the personality reads it.
 
         PX4: the attitude (+ body_yaw_rate as the yaw-rate feed-forward) when given, else the body rates;
-        thrust, or -thrust_body[2] with THRUST_BODY_SET; IGNORE_THROTTLE keeps the last thrust.
+        thrust, or -thrust_body[2] with THRUST_BODY_SET; IGNORE_THROTTLE leaves the thrust setpoint at 0
+        (PX4's mavlink_receiver fills it only from the message); an ignored yaw rate is 0.
         ArduPilot Copter (GUIDED angle control): the attitude with every given body rate as feed-forward,
         else the body rates; the thrust field is thrust only with GUID_OPTIONS bit 3, otherwise a climb
         rate: (thrust - 0.5) * 2 * WPNAV_SPEED_UP (above 0.5) or WPNAV_SPEED_DN (below)."""
         mask = m.type_mask
         px4 = self.personality.px4_encoding
         if mask & IGNORE_THROTTLE:
-            thrust = self.setpoint.thrust if self.setpoint is not None else 0.0
+            thrust = 0.0
         else:
             thrust = -m.thrust_body[2] if mask & THRUST_BODY_SET else m.thrust
         climb = None
