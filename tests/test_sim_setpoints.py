@@ -183,18 +183,23 @@ def test_quad_plus_mixer_is_refused_for_ardupilot():
     assert "--mixer quad-plus" in r.stderr and "ArduPilot" in r.stderr and "rctfc sim:" not in r.stdout
 
 
-def test_bad_attitude_targets_are_rejected_and_counted(sim_factory):
-    sim, conn = start(sim_factory, "--autopilot", "ardupilot")
-    conn.mav.set_attitude_target_send(0, 1, 1, IGNORE_RATES, [1, 0, 0, 0], 0, 0, 0, math.nan)  # non-finite
-    conn.mav.set_attitude_target_send(0, 1, 1, IGNORE_RATES, [2, 0, 0, 0], 0, 0, 0, 0.5)  # not a unit quaternion
-    conn.mav.set_attitude_target_send(0, 1, 1, IGNORE_RATES, [1, 0, 0, 0], 0, 0, 0, 1.5)  # thrust > 1
-    conn.mav.set_attitude_target_send(0, 1, 1, IGNORE_ATTITUDE | 4, [1, 0, 0, 0], 0, 0, 0, 0.5)  # rates incomplete
-    conn.mav.set_attitude_target_send(0, 1, 1, IGNORE_RATES | 64, [1, 0, 0, 0], 0, 0, 0, 0.5)  # no thrust (ArduPilot)
-    conn.mav.set_attitude_target_send(0, 7, 1, IGNORE_RATES, [1, 0, 0, 0], 0, 0, 0, 0.5)  # another vehicle
+@pytest.mark.parametrize("autopilot, rejected", [("ardupilot", 6), ("px4", 4)])
+def test_bad_attitude_targets_are_rejected_and_counted(sim_factory, autopilot, rejected):
+    sim, conn = start(sim_factory, "--autopilot", autopilot)
+    send = conn.mav.set_attitude_target_send
+    send(0, 1, 1, IGNORE_RATES, [1, 0, 0, 0], 0, 0, 0, math.nan)  # non-finite
+    send(0, 1, 1, IGNORE_RATES, [2, 0, 0, 0], 0, 0, 0, 0.5)  # not a unit quaternion
+    send(0, 1, 1, IGNORE_RATES, [1, 0, 0, 0], 0, 0, 0, 1.5)  # thrust > 1
+    send(0, 7, 1, IGNORE_RATES, [1, 0, 0, 0], 0, 0, 0, 0.5)  # another vehicle
+    send(0, 1, 1, IGNORE_ATTITUDE | 4, [1, 0, 0, 0], 0, 0, 0, 0.5)  # no yaw rate: PX4 takes it, ArduPilot not
+    send(0, 1, 1, IGNORE_RATES | 64, [1, 0, 0, 0], 0, 0, 0, 0.5)  # no thrust: PX4 reads 0, ArduPilot ignores it
+    nan = math.nan  # ignored fields may be NaN (MAVSDK sends them so): accepted by both
+    send(0, 1, 1, IGNORE_RATES, [1, 0, 0, 0], nan, nan, nan, 0.5)
+    send(0, 1, 1, IGNORE_ATTITUDE, [nan, nan, nan, nan], 0.1, 0.0, 0.0, 0.5)
     state(conn)
     time.sleep(0.3)
     assert sim.stop() == 0
-    assert "rejected=6" in sim.output
+    assert f"rejected={rejected}" in sim.output
 
 
 def test_ardupilot_guided_attitude_timeout_levels_and_stays_guided(sim_factory):
