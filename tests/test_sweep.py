@@ -17,7 +17,7 @@ from rctfc.closed_loop import run_closed_loop
 from rctfc.control import make_controller
 from rctfc.study.common import Float32Link
 from rctfc.sweep import report
-from rctfc.sweep.engine import run_sweep
+from rctfc.sweep.engine import run_sweep, status
 from rctfc.sweep.runs import cells, draw, scenario_for, trajectory
 from rctfc.sweep.spec import load_spec
 
@@ -100,6 +100,9 @@ def test_local_pool_equals_in_process_and_resumes(tmp_path: Path) -> None:
     chunks[2].unlink()
     (tmp_path / "b" / "runs.csv").unlink()
     kept = {c.name: c.stat().st_mtime_ns for c in chunks if c.exists()}
+    part = status(tmp_path / "b")  # rctfc sweep status: the finished chunks only
+    assert (part["chunks_finished"], part["chunks"], part["complete"]) == (len(chunks) - 1, len(chunks), False)
+    assert sum(c["runs"] for c in part["cells"]) == 4 * 4 - 2
     assert _sweep(p, tmp_path / "b", workers=1) == serial
     assert all((tmp_path / "b" / "chunks" / n).stat().st_mtime_ns == t for n, t in kept.items())
     summary = json.loads((tmp_path / "b" / "summary.json").read_text())

@@ -1,4 +1,4 @@
-"""`rctfc sweep SPEC.yaml`, `rctfc sweep check SPEC.yaml`, `rctfc sweep replay OUT RUN`.
+"""`rctfc sweep SPEC.yaml`, `rctfc sweep check SPEC.yaml`, `rctfc sweep status OUT`, `rctfc sweep replay OUT RUN`.
 
     rctfc sweep sweeps/paper_mc.yaml --n 200 --engine dask --out results/mc
     rctfc sweep check sweeps/paper_mc.yaml
@@ -17,9 +17,10 @@ from rctfc.errors import EXIT_OK, InputError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("target", metavar="SPEC.yaml | check | replay",
-                   help="a sweep spec to run; 'check SPEC' validates it; 'replay OUT RUN' flies one run again")
-    p.add_argument("rest", nargs="*", metavar="ARG", help="check: SPEC; replay: OUT RUN")
+    p.add_argument("target", metavar="SPEC.yaml | check | status | replay",
+                   help="a sweep spec to run; 'check SPEC' validates it; 'status OUT' summarizes the finished "
+                   "chunks of a running or stopped sweep; 'replay OUT RUN' flies one run again")
+    p.add_argument("rest", nargs="*", metavar="ARG", help="check: SPEC; status: OUT; replay: OUT RUN")
     p.add_argument("--n", type=int, default=None, metavar="N", help="runs per cell (overrides the spec's n)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="seconds flown per run")
     p.add_argument("--seed", type=int, default=None, metavar="K", help="seed of the draws")
@@ -51,6 +52,17 @@ def run(args: argparse.Namespace) -> int:
         nc = len(cells(spec))
         print(f"{args.rest[0]}: OK: {spec.name}: {nc} cell(s) x {spec.n} runs = {nc * spec.n} flights of "
               f"{spec.duration_s:g} s, chunks of {spec.chunk}")
+        return EXIT_OK
+    if args.target == "status":
+        if len(args.rest) != 1:
+            raise InputError("sweep status: expected OUT")
+        from rctfc.sweep.engine import status
+
+        out = Path(args.rest[0])
+        summary = status(out)
+        print((out / "summary_partial.md").read_text(), end="")
+        print(f"sweep {summary['name']}: {summary['chunks_finished']} of {summary['chunks']} chunks finished; "
+              f"{out}/summary_partial.json, summary_partial.md")
         return EXIT_OK
     if args.target == "replay":
         if len(args.rest) != 2:

@@ -55,7 +55,8 @@ def prepare_out(spec: SweepSpec, out: Path, spec_text: str) -> set[str]:
                          "interrupted sweep of the same spec)")
     (out / "chunks").mkdir(parents=True, exist_ok=True)
     (out / "spec.yaml").write_text(spec_text)
-    plan.write_text(json.dumps({"identity": ident, "name": spec.name, "source": spec.source}, indent=1) + "\n")
+    plan.write_text(json.dumps({"identity": ident, "name": spec.name, "source": spec.source,
+                                "spec_dir": spec.base_dir}, indent=1) + "\n")
     return {p.name for p in (out / "chunks").glob("*.csv")}
 
 
@@ -122,13 +123,24 @@ def run_sweep(spec: SweepSpec, out: Path, spec_text: str, *, engine: str = "loca
     return finish(spec, out, cols, wall, engine)
 
 
-def finish(spec: SweepSpec, out: Path, cols: list[str], wall_s: float, engine: str) -> dict:
+def finish(spec: SweepSpec, out: Path, cols: list[str], wall_s: float, engine: str,
+           partial: bool = False) -> dict:
+    """runs.csv, summary.json, summary.md, cdf.png from every chunk; partial: from the finished chunks
+    only, as summary_partial.json / .md (`rctfc sweep status OUT`, while a sweep runs or after a stop)."""
     rows: list[dict[str, Any]] = []
+    finished = 0
     for c, a, _b in plan_chunks(spec):
-        rows += report.read_csv(out / "chunks" / _chunk_name(c, a))
+        path = out / "chunks" / _chunk_name(c, a)
+        if partial and not path.exists():
+            continue
+        rows += report.read_csv(path)
+        finished += 1
     rows.sort(key=lambda r: (int(r["cell"]), int(r["run"])))
-    (out / "runs.csv").write_text(report.rows_to_csv(rows, cols))
+    if not partial:
+        (out / "runs.csv").write_text(report.rows_to_csv(rows, cols))
     meta = {
+        "complete": finished == len(plan_chunks(spec)),
+        "chunks_finished": finished, "chunks": len(plan_chunks(spec)),
         "name": spec.name, "description": spec.description, "scenario": spec.scenario and Path(spec.scenario).name,
         "missions": [Path(m).stem for m in spec.missions], "n": spec.n, "seed": spec.seed,
         "duration_s": spec.duration_s, "chunk": spec.chunk, "engine": engine, "wall_s_last_session": wall_s,
@@ -138,7 +150,29 @@ def finish(spec: SweepSpec, out: Path, cols: list[str], wall_s: float, engine: s
     }
     cl = cells(spec)
     summary = report.summarize(rows, cl, meta)
-    report.write_summary(out / "summary.json", summary)
-    (out / "summary.md").write_text(report.summary_markdown(summary))
-    report.figure(rows, cl, out / "cdf.png")
+    stem = "summary_partial" if partial else "summary"
+    report.write_summary(out / f"{stem}.json", summary)
+    (out / f"{stem}.md").write_text(report.summary_markdown(summary))
+    report.figure(rows, cl, out / ("cdf_partial.png" if partial else "cdf.png"))
     return summary
+
+
+def reopen(out: Path) -> SweepSpec:
+    """The spec of a sweep folder, with the overrides it was started with."""
+    from rctfc.sweep.spec import ROOT, parse_spec
+
+    spec_path, plan = out / "spec.yaml", out / "plan.json"
+    if not spec_path.is_file() or not plan.is_file():
+        raise InputError(f"{out}: not a sweep folder (no spec.yaml / plan.json)")
+    info = json.loads(plan.read_text())
+    ident = info["identity"]
+    base = Path(info.get("spec_dir") or ROOT / "sweeps")  # relative paths in the spec are from its folder
+    spec = parse_spec(spec_path.read_text(), str(spec_path), base if base.is_dir() else ROOT / "sweeps")
+    return spec.with_overrides(n=ident["n"], duration_s=ident["duration_s"], seed=ident["seed"],
+                               chunk=ident["chunk"])
+
+
+def status(out: Path) -> dict:
+    """Summarize the finished chunks of a running or stopped sweep (summary_partial.*)."""
+    spec = reopen(out)
+    return finish(spec, out, columns(spec), 0.0, "-", partial=True)

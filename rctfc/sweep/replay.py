@@ -10,7 +10,6 @@ are printed beside the flight's.
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from dataclasses import asdict, fields
@@ -22,7 +21,6 @@ import yaml
 from rctfc.errors import InputError
 from rctfc.sweep import report
 from rctfc.sweep.runs import cells, draw, metrics_from, scenario_for
-from rctfc.sweep.spec import load_spec
 
 
 def scenario_document(sc: Any) -> dict[str, Any]:
@@ -65,13 +63,9 @@ def _set_value(v: Any) -> str:
 
 def replay(out: Path, run: int, cell: int | None = None, controller: str | None = None,
            extra: list[str] | None = None) -> int:
-    spec_path = out / "spec.yaml"
-    plan = out / "plan.json"
-    if not spec_path.is_file() or not plan.is_file():
-        raise InputError(f"{out}: not a sweep folder (no spec.yaml / plan.json)")
-    ident = json.loads(plan.read_text())["identity"]
-    spec = load_spec(spec_path).with_overrides(n=ident["n"], duration_s=ident["duration_s"], seed=ident["seed"],
-                                               chunk=ident["chunk"])
+    from rctfc.sweep.engine import reopen
+
+    spec = reopen(out)
     cl = cells(spec)
     if not 0 <= run < spec.n:
         raise InputError(f"RUN: {run} out of range (allowed: 0 .. {spec.n - 1})")

@@ -100,6 +100,7 @@ class SweepSpec:
     description: str = ""
     ramp_s: float = 2.0
     phase_random: bool = False
+    base_dir: str = ""  # the folder relative paths of the spec are read from
 
     def with_overrides(self, n: int | None = None, duration_s: float | None = None, seed: int | None = None,
                        chunk: int | None = None) -> SweepSpec:
@@ -200,6 +201,7 @@ def parse_spec(text: str, src: str = "<sweep>", base: Path | None = None) -> Swe
         missions=missions, duration_s=duration, metrics_from_s=t_from, n=n, seed=seed, chunk=chunk,
         float32_state=f32, controllers=controllers, rates_hz=rates, vars=vars_, max_rms_m=max_rms,
         max_error_m=max_err, description=description, ramp_s=ramp_s, phase_random=phase_random,
+        base_dir=str(base),
     )
 
 
