@@ -479,8 +479,7 @@ class SimServer:
             "telemetry": self.options.telemetry,
             "wire": None if self.wire is None else {"latency_s": self.wire.latency_s, "jitter_s": self.wire.jitter_s,
                                                     "datagrams": self.wire.delayed},
-            "stream_rates_hz": {n: (0.0 if math.isinf(iv) else 1.0 / iv) for n, iv in
-                                self.controller.streams.interval_s.items()},
+            "stream_rates_hz": self._controller_rates_hz(),
             "crash": self.autopilot.crash_reason,
             "failsafes": self.autopilot.failsafe_count,
             "counters": {**self.counters, "bad_data": sum(o.link.bad_data for o in self.outputs),
@@ -488,6 +487,13 @@ class SimServer:
             "signed": self.options.signing_key is not None,
             "position_ned_m": list(self.plant.pos),
         }
+
+    def _controller_rates_hz(self) -> dict[str, float]:
+        """The controller link's stream rates (Hz, sim time); paired telemetry sends the state every step."""
+        rates = {n: (0.0 if math.isinf(iv) else 1.0 / iv) for n, iv in self.controller.streams.interval_s.items()}
+        if not self.realistic:
+            rates["ATTITUDE_QUATERNION"] = rates["LOCAL_POSITION_NED"] = 1e6 / self.period_us
+        return rates
 
     def close(self) -> None:
         if self.truth is not None:
