@@ -3,7 +3,9 @@
 Flies the paper scenario (mission/paper_sine.yaml, scenario `paper`, lockstep) with RCT on, RCT off,
 the cascaded PID and the SE(3) baseline, and writes a results folder: results.json, results.md (RMS
 and max position error per axis for t >= 5 s, attitude error, peak rotor command, saturation time),
-the four flight logs under runs/, and the figures of `rctfc plot` overlaying the four flights.
+the flight logs under runs/, and the figures of `rctfc plot` overlaying the flights. Rows: the default RCT
+on/off, the paper preset (section 4's gains, the reproduction) on/off, PID, SE(3); saturation and chatter
+beside every RMS.
 """
 
 from __future__ import annotations
@@ -21,11 +23,15 @@ from rctfc.errors import InputError
 
 DEFAULT_MISSION = "mission/paper_sine.yaml"
 
-RUNS: tuple[tuple[str, str, bool], ...] = (
-    ("RCT on", "rct", False),
-    ("RCT off", "rct", True),
-    ("PID", "pid", False),
-    ("SE(3)", "se3", False),
+# (label, controller, RCT off, --set options): the default RCT, the paper reproduction (preset=paper, the
+# README's "RCT on" row before issue 12) and the baselines
+RUNS: tuple[tuple[str, str, bool, tuple[str, ...]], ...] = (
+    ("RCT on", "rct", False, ()),
+    ("RCT off", "rct", True, ()),
+    ("RCT on, paper preset", "rct", False, ("preset=paper",)),
+    ("RCT off, paper preset", "rct", True, ("preset=paper",)),
+    ("PID", "pid", False, ()),
+    ("SE(3)", "se3", False, ()),
 )
 
 
@@ -64,26 +70,31 @@ def flight_metrics(folder: Path, t_from_s: float) -> dict:
     c = np.stack([col[f"c{i}"] for i in range(1, 5)], axis=1)
     out["peak_rotor_cmd"] = float(np.max(c))
     out["saturation_s"] = float(np.sum(col["saturated"] > 0.5) * dt)
+    out["saturated_pct"] = float(100.0 * np.mean(col["saturated"][w] > 0.5))  # cycles, t >= t_from_s
+    cw = c[w]  # chatter: RMS sample-to-sample change of the rotor commands (c units), t >= t_from_s
+    out["cmd_step_rms"] = float(np.sqrt(np.mean(np.diff(cw, axis=0) ** 2))) if len(cw) > 1 else math.nan
     return out
 
 
 def markdown_table(results: list[dict], t_from_s: float) -> str:
     lines = [
-        "| controller | RMS x [m] | RMS y [m] | RMS z [m] | max x [m] | max y [m] | max z [m] | "
-        "att. err RMS [deg] | peak rotor cmd | saturation [s] |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| controller | RMS x / y / z [m] | RMS 3D [m] | max x / y / z [m] | saturated [% cycles] | chatter "
+        "| att. err RMS [deg] | peak rotor cmd |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         m = r["metrics"]
         if m is None:
-            lines.append(f"| {r['label']} | failed: {r['outcome']} |" + " |" * 8)
+            lines.append(f"| {r['label']} | failed: {r['outcome']} |" + " |" * 6)
             continue
         lines.append(
-            f"| {r['label']} | {m['rms_x_m']:.4f} | {m['rms_y_m']:.4f} | {m['rms_z_m']:.4f} | {m['max_x_m']:.4f} | "
-            f"{m['max_y_m']:.4f} | {m['max_z_m']:.4f} | {m['att_err_rms_deg']:.3f} | {m['peak_rotor_cmd']:.3f} | "
-            f"{m['saturation_s']:.3f} |")
+            f"| {r['label']} | {m['rms_x_m']:.4f} / {m['rms_y_m']:.4f} / {m['rms_z_m']:.4f} | {m['rms_norm_m']:.4f} "
+            f"| {m['max_x_m']:.4f} / {m['max_y_m']:.4f} / {m['max_z_m']:.4f} | {m['saturated_pct']:.1f} "
+            f"| {m['cmd_step_rms']:.5f} | {m['att_err_rms_deg']:.3f} | {m['peak_rotor_cmd']:.3f} |")
     lines.append("")
-    lines.append(f"Errors over t >= {t_from_s:g} s; saturation time over the whole flight.")
+    lines.append(f"Errors, saturated cycles (a rotor at a limit or an input reduced to fit) and chatter (RMS change "
+                 f"of the rotor commands c_i from one control cycle to the next) over t >= {t_from_s:g} s, "
+                 "from the flight logs (the errors are the controller's, against the reported state).")
     return "\n".join(lines) + "\n"
 
 
@@ -95,22 +106,24 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     results = []
     worst = 0
-    for label, controller, no_rct in RUNS:
+    for label, controller, no_rct, sets in RUNS:
         print(f"rctfc compare: flying {label} ...", flush=True)
         fargs = flight_args(args.mission, scenario=args.scenario, controller=controller, no_rct=no_rct,
                             log_dir=str(out / "runs"), no_color=True, metrics_from=args.metrics_from,
-                            duration=args.duration)
+                            duration=args.duration, set=list(sets))
         code, folder = fly_flight(fargs, show_summary=False)
         info = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}
         outcome = (info.get("summary") or {}).get("outcome", f"exit {code}")
         metrics = flight_metrics(folder, args.metrics_from) if code in (0, 4) and (folder / "flight.csv").exists() \
             else None
-        results.append({"label": label, "controller": controller, "rct": not no_rct, "exit_code": code,
+        results.append({"label": label, "controller": controller, "rct": not no_rct, "options": list(sets),
+                        "exit_code": code,
                         "outcome": outcome, "log": str(folder), "metrics": metrics})
         worst = max(worst, code)
         if metrics:
             print(f"  {label:8s} RMS x/y/z {metrics['rms_x_m']:.4f}/{metrics['rms_y_m']:.4f}/"
-                  f"{metrics['rms_z_m']:.4f} m, attitude {metrics['att_err_rms_deg']:.3f} deg ({outcome})")
+                  f"{metrics['rms_z_m']:.4f} m, saturated {metrics['saturated_pct']:.1f} %, chatter "
+                  f"{metrics['cmd_step_rms']:.5f}, attitude {metrics['att_err_rms_deg']:.3f} deg ({outcome})")
         else:
             print(f"  {label:8s} {outcome}")
     table = markdown_table(results, args.metrics_from)

@@ -391,7 +391,10 @@ def _print_summary(folder: Path, info: dict, code: int) -> None:
         rms_t, mx_t = format_tracking(true)
         print(f"  RMS error    {rms_t}  (true state)")
         print(f"  max error    {mx_t}  (true state)")
-    print(f"  saturation   {tr['saturation_s']:.3f} s")
+    sat_pct, chatter = tr.get("saturated_pct"), tr.get("cmd_step_rms")
+    print(f"  saturation   {tr['saturation_s']:.3f} s"
+          + (f" ({sat_pct:.1f} % of the cycles from {tr['metrics_from_s']:g} s)" if sat_pct is not None else "")
+          + (f"; chatter {chatter:.5f} (RMS change of c_i per cycle)" if chatter is not None else ""))
     crash = sim.get("crash") or summary.get("crash")
     failsafes = max(summary["failsafes"], sim.get("failsafes", 0))
     print(f"  failsafes    {failsafes}" + (f"  crash: {crash}" if crash else ""))

@@ -77,7 +77,7 @@ def test_compare_works_from_any_folder(tmp_path):
                        timeout=400, env=ENV)
     assert r.returncode == 0, r.stdout + r.stderr
     res = json.loads((tmp_path / "cmp" / "results.json").read_text())
-    assert Path(res["mission"]).name == "paper_sine.yaml" and len(res["runs"]) == 4
+    assert Path(res["mission"]).name == "paper_sine.yaml" and len(res["runs"]) == 6
     assert all(run["metrics"] is not None for run in res["runs"]), res["runs"]
 
 

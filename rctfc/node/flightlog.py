@@ -35,7 +35,8 @@ ROW_FORMAT = ",".join(["%.9g"] * len(CSV_COLUMNS)) + "\n"  # 5 us a row, csv.wri
 
 
 class TrackingStats:
-    """Running RMS and max of the position error per axis (NED), from `t_from_s` on."""
+    """Running RMS and max of the position error per axis (NED), from `t_from_s` on; with the rotor commands
+    also the share of saturated cycles and the chatter (RMS change of c_i from one cycle to the next) there."""
 
     def __init__(self, t_from_s: float = 0.0) -> None:
         self.t_from_s = t_from_s
@@ -46,8 +47,13 @@ class TrackingStats:
         self.saturated_ticks = 0
         self.dt_s = 0.0
         self._t_last: float | None = None
+        self.window_saturated = 0
+        self._cmd_prev: tuple[float, ...] | None = None
+        self._step_sq = 0.0
+        self._steps = 0
 
-    def add(self, t_s: float, err: tuple[float, float, float], saturated: bool) -> None:
+    def add(self, t_s: float, err: tuple[float, float, float], saturated: bool,
+            cmd: tuple[float, ...] | None = None) -> None:
         self.ticks += 1
         if self._t_last is not None and self.dt_s == 0.0:
             self.dt_s = t_s - self._t_last
@@ -56,6 +62,13 @@ class TrackingStats:
         if t_s < self.t_from_s:
             return
         self.n += 1
+        self.window_saturated += saturated
+        if cmd is not None:
+            p = self._cmd_prev
+            if p is not None and len(p) == len(cmd):
+                self._step_sq += sum((a - b) * (a - b) for a, b in zip(cmd, p, strict=True))
+                self._steps += len(cmd)
+            self._cmd_prev = tuple(cmd)
         for i in range(3):
             e = err[i]
             self.sum_sq[i] += e * e
@@ -65,7 +78,8 @@ class TrackingStats:
     def summary(self) -> dict:
         if self.n == 0:  # nothing in the metrics window (a flight shorter than metrics_from_s)
             return {"metrics_from_s": self.t_from_s, "samples": 0, "rms_m": None, "max_m": None,
-                    "rms_norm_m": None, "saturation_s": self.saturated_ticks * self.dt_s}
+                    "rms_norm_m": None, "saturation_s": self.saturated_ticks * self.dt_s,
+                    "saturated_pct": None, "cmd_step_rms": None}
         rms = [math.sqrt(s / self.n) for s in self.sum_sq]
         return {
             "metrics_from_s": self.t_from_s,
@@ -74,6 +88,8 @@ class TrackingStats:
             "max_m": dict(zip("xyz", self.max_abs, strict=True)),
             "rms_norm_m": math.sqrt(sum(r * r for r in rms)),
             "saturation_s": self.saturated_ticks * self.dt_s,
+            "saturated_pct": 100.0 * self.window_saturated / self.n,  # of the cycles in the metrics window
+            "cmd_step_rms": math.sqrt(self._step_sq / self._steps) if self._steps else None,  # chatter
         }
 
 
@@ -93,7 +109,8 @@ def true_tracking(truth_csv: Path, trajectory, start_vehicle_s: float, t_from_s:
             rp = trajectory.sample(max(0.0, t)).pos
             stats.add(t, (x - rp[0], y - rp[1], z - rp[2]), False)
     out = stats.summary()
-    out.pop("saturation_s")  # a property of the commands, reported with the measured statistics
+    for key in ("saturation_s", "saturated_pct", "cmd_step_rms"):
+        out.pop(key, None)  # properties of the commands, reported with the measured statistics
     return out
 
 

@@ -254,7 +254,7 @@ class OffboardNode:
             self.link.send(self._cached)
         self.cycles += 1
         self.slow_cycles += time.perf_counter() - t0 > self._period_s
-        self.stats.add(t_rel, err, out.saturated)
+        self.stats.add(t_rel, err, out.saturated, out.rotor_cmd)
         if self.log is not None:
             self.log.row((t_rel, *rp, *ref.vel, *pos, *vel, *state.quat,
                           *state.omega_frd_rad_s, *out.quat_ref, *err, out.thrust_n, *c, int(out.saturated)))

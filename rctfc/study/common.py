@@ -139,6 +139,7 @@ def fly(
         att_err_max_deg=float(np.max(att)),
         peak_rotor_cmd=float(np.max(res.rotor_cmd)) if len(res.rotor_cmd) else math.nan,
         cmd_step_rms=_step_rms(res.rotor_cmd[sel]),
+        saturated_pct=float(100.0 * np.mean(res.saturated[sel])) if np.any(sel) else math.nan,
         saturation_s=float(np.count_nonzero(res.saturated)) / rate,
         crashed=res.crashed,
         crash_t_s=res.crash_t_s,

@@ -125,6 +125,8 @@ def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
         "att_err_rms_deg": _stats([inf if r["failed"] else r["att_err_rms_deg"] for r in runs]),
         "saturation_s_median": finite_or_none(float(np.median([r.get("saturation_s", math.nan) for r in runs])))
         if runs else None,
+        "saturated_pct": _stats([inf if r["failed"] else r.get("saturated_pct", math.nan) for r in runs]),
+        "cmd_step_rms": _stats([inf if r["failed"] else r.get("cmd_step_rms", math.nan) for r in runs]),
     }
 
 
@@ -198,19 +200,23 @@ def markdown(result: dict[str, Any]) -> str:
            or c['disturbance_ramp_s'] > 0 else "switched on as steps at t = 0")
         + ". Every controller flies the "
         f"same plants. A run fails if refused, crashed, non-finite or its error norm exceeds {c['diverged_m']:g} m; "
-        "failures count as +inf (`fail`) in median and worst. The controller sees the state "
+        "failures count as +inf (`fail`) in median and worst. Saturated cycles (a rotor at a limit or an input "
+        "reduced to fit) and chatter (RMS change of the rotor commands c_i per control cycle) over the metrics "
+        "window. The controller sees the state "
         + ("rounded to float32 as over MAVLink." if c.get("float32_state", True) else "exactly (doubles)."),
         "",
         "| controller | runs | failed | median RMS norm [m] | worst RMS norm [m] | median RMS x / y / z [m] "
-        "| worst max error [m] | median attitude error RMS [deg] | median saturation [s] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| worst max error [m] | saturated cycles median / worst [%] | chatter median / worst "
+        "| median attitude error RMS [deg] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for key, s in result["summary"].items():
         ax = " / ".join(fmt(s["rms_m"][a]["median"]) for a in "xyz")
         lines.append(
             f"| {spec(key).label} | {s['runs']} | {s['failures']} | {fmt(s['rms_norm_m']['median'])} "
             f"| {fmt(s['rms_norm_m']['worst'])} | {ax} | {fmt(s['max_norm_m']['worst'])} "
-            f"| {fmt(s['att_err_rms_deg']['median'], 3)} | {fmt(s['saturation_s_median'], 2)} |"
+            f"| {_pair(s, 'saturated_pct', 1)} | {_pair(s, 'cmd_step_rms', 5)} "
+            f"| {fmt(s['att_err_rms_deg']['median'], 3)} |"
         )
     failed = [(key, r) for key, rs in result["runs"].items() for r in rs if r["failed"]]
     if failed:
@@ -223,6 +229,11 @@ def markdown(result: dict[str, Any]) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _pair(s: dict[str, Any], key: str, digits: int) -> str:
+    st = s.get(key) or {}
+    return f"{fmt(st.get('median'), digits)} / {fmt(st.get('worst'), digits)}"
 
 
 def write_outputs(result: dict[str, Any], out_dir: str | Path, stem: str = "montecarlo") -> list[Path]:
