@@ -192,3 +192,23 @@ def test_defaults_fly_the_gusty_scenario_from_the_ground():
     assert max(on.rms_m) < 0.1  # measured: about 5, 6, 0.3 cm
     assert on.pos[-1] == pytest.approx((2.0, 0.0, -2.0), abs=0.15)
     assert off.rms_m[0] > 5 * on.rms_m[0]
+
+
+@pytest.mark.parametrize("name", ["paper_delay", "paper_lag", "paper_mocap"])
+def test_default_is_accurate_and_quiet_on_a_short_stress_run(name):
+    """Issue 12 targets on 16 s of the stress scenarios (in-process, float32 state as over MAVLink):
+    saturated cycles <= 1 %, chatter <= 2x RCT off, 3D RMS <= 0.03 m over t >= 5 s (measured over 30 s:
+    0.013 / 0.009 / 0.009 m, 0 % saturated, chatter 1.0x / 1.4x / 1.0x; paper_lag's ratio of two smooth
+    signals, 1e-4 vs 5e-5, is 1.7x over 16 s and 2.1x over 12 s). The paper preset, for contrast,
+    saturates in paper_delay (a limit cycle held by the rotor limits)."""
+    from rctfc.study.common import PAPER_MISSION, fly, load_trajectory
+
+    sc, traj = load_scenario(name), load_trajectory(PAPER_MISSION)
+    on = fly(sc, "rct", {}, traj, 16.0)
+    off = fly(sc, "rct", {"rct_enabled": False}, traj, 16.0)
+    assert not on["failed"], on["reason"]
+    assert on["saturated_pct"] <= 1.0 and on["rms_norm_m"] <= 0.03
+    assert on["cmd_step_rms"] <= 2.0 * off["cmd_step_rms"]
+    if name == "paper_delay":
+        paper = fly(sc, "rct", {"preset": "paper", "on_unstable": "warn"}, traj, 12.0)
+        assert paper["saturated_pct"] > 30.0
