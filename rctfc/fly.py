@@ -6,6 +6,10 @@ With no `--connect`, it starts the bundled simulator (`python -m sim`) and the c
 directions), flight.csv (control tick), run.json (mission, scenario, controller, versions, summary),
 plus sim.log, control.log and sim.json (the simulator's report).
 
+Signed by default: each flight gets a fresh random MAVLink 2 signing key (or the one from
+--signing-key-file / $RCTFC_SIGNING_KEY), handed to both children in their environment, never on a
+command line. With --connect the key is the vehicle's: given, or none.
+
 Exit codes: 0 flown (and within --max-rms if given), 1 flown but the --max-rms verdict failed,
 2 bad input, 3 no link, 4 failsafe or crash, 130 interrupted.
 """
@@ -17,6 +21,7 @@ import json
 import math
 import os
 import re
+import secrets
 import signal
 import subprocess
 import sys
@@ -64,7 +69,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_controller_arguments(p)
 
 
-def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[subprocess.Popen, str]:
+def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str], env: dict) -> tuple[subprocess.Popen, str]:
     cmd = [sys.executable, "-m", "sim", "--scenario", scenario, "--link", "udpin:127.0.0.1:0",
            "--report", str(folder / "sim.json"), "--truth", str(folder / "truth.csv")]
     if args.realtime:
@@ -78,11 +83,8 @@ def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str]) -> tuple[
         cmd += ["--mixer", "quad-plus"]
     for u in gcs_urls:
         cmd += ["--gcs", u]
-    if args.signing_key is not None:
-        cmd += ["--signing-key", args.signing_key]
     log = open(folder / "sim.log", "w")
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True, start_new_session=True,
-                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True, start_new_session=True, env=env)
     line = proc.stdout.readline()
     log.write(line)
     m = re.search(r"controller-connect=(\S+)", line)
@@ -151,6 +153,8 @@ def flight_args(mission: str, **overrides) -> argparse.Namespace:
 def fly_flight(args: argparse.Namespace, show_summary: bool = True) -> tuple[int, Path]:
     """Fly one mission; returns (exit code, log folder)."""
     mission, sc = check_flight(args)  # bad input fails here, before anything is created or started
+    env = _child_env(args.flight_key if args.flight_key is not None or args.connect is not None
+                     else secrets.token_bytes(32))
     scenario = args.scenario or mission.scenario or "nominal"  # as given: a name or a path
     folder = flight_folder(args.log_dir, mission.name, sc.name, controller_label(args))
     plain = args.no_color or bool(os.environ.get("NO_COLOR")) or not sys.stdout.isatty() or args.dash
@@ -162,10 +166,10 @@ def fly_flight(args: argparse.Namespace, show_summary: bool = True) -> tuple[int
             dash_stop, dash_url = _start_dash()
             gcs.append(dash_url)
         if args.connect is None:
-            sim_proc, link = _start_sim(args, scenario, folder, gcs)
+            sim_proc, link = _start_sim(args, scenario, folder, gcs, env)
         else:
             link = args.connect
-        code = _run_controller(args, link, scenario, folder, plain, mission.name)
+        code = _run_controller(args, link, scenario, folder, plain, mission.name, env)
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
     finally:
@@ -178,7 +182,7 @@ def fly_flight(args: argparse.Namespace, show_summary: bool = True) -> tuple[int
 def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
     """Refuse bad input before anything is created or started: the options of both processes, the
     mission and scenario, the controller and its options. Returns (mission, scenario)."""
-    from rctfc.link import parse_signing_key
+    from rctfc.link import key_from_options
     from rctfc.node.cli import build
     from sim.cli import check_seed
 
@@ -198,8 +202,7 @@ def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
         check_link_url(args.connect, "--connect")
     elif args.dry_run:
         raise InputError("--dry-run: only with --connect URL (a vehicle rctfc did not start)")
-    if args.signing_key is not None:
-        parse_signing_key(args.signing_key)
+    args.flight_key = key_from_options(args, "rctfc fly")
     from rctfc.node.vehicle_info import parse_param_sets
 
     parse_param_sets(args.param_set)
@@ -217,7 +220,19 @@ def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
     return mission, scenario
 
 
-def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, title: str) -> int:
+def _child_env(key: bytes | None) -> dict:
+    """The children's environment: the signing key goes there (readable by our user only, unlike a
+    command line, which `ps` shows everyone), or nowhere when the flight is unsigned."""
+    from rctfc.link import KEY_ENV
+
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env.pop(KEY_ENV, None)
+    if key is not None:
+        env[KEY_ENV] = key.hex()
+    return env
+
+
+def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, title: str, env: dict) -> int:
     cmd = [sys.executable, "-m", "rctfc", "control", args.mission, "--connect", link,
            "--scenario", scenario, "--log-folder", str(folder), "--controller", args.controller, "--progress"]
     if args.no_rct:
@@ -242,11 +257,9 @@ def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, t
             cmd += ["--" + flag.replace("_", "-"), str(getattr(args, flag))]
     if args.duration is not None:
         cmd += ["--duration", str(args.duration)]
-    if args.signing_key is not None:
-        cmd += ["--signing-key", args.signing_key]
     log = open(folder / "control.log", "w")
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+                            start_new_session=True, env=env)
     progress = Progress(plain, title)
     try:
         for line in proc.stdout:

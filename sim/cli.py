@@ -9,7 +9,7 @@ import sys
 
 from rctfc.cliargs import add_alias, check_link_url, check_positive
 from rctfc.errors import InputError
-from rctfc.link import parse_signing_key
+from rctfc.link import GCS_POLICIES, LinkCounters, add_key_arguments, key_from_options, parse_host_port
 from sim.telemetry import Home
 
 
@@ -49,8 +49,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stream-rate", action="append", default=[], metavar="MESSAGE=HZ",
                    help="telemetry stream rate, e.g. --stream-rate ATTITUDE=50 (0 disables; repeatable; sim time)")
     add_alias(p, "--rate", "--stream-rate", "stream_rate", append=True)
-    p.add_argument("--signing-key", default=None, metavar="KEY",
-                   help="MAVLink 2 signing on every link (64 hex digits or a passphrase): unsigned input is dropped")
+    add_key_arguments(p)
+    p.add_argument("--controller-peer", default=None, metavar="HOST:PORT",
+                   help="serve only the controller at this address (default: the first one whose HEARTBEAT arrives)")
+    p.add_argument("--controller-sysid", type=int, default=None, metavar="ID",
+                   help="serve only a controller with this MAVLink system id (default: the first one's)")
+    p.add_argument("--gcs-policy", choices=tuple(GCS_POLICIES), default="observe",
+                   help="what --gcs ground stations may do: observe (telemetry; commands refused) or command "
+                        "(also arm/disarm, mode, land; never rotor commands) (default %(default)s)")
     p.add_argument("--drop", type=float, default=0.0, metavar="P",
                    help="fault injection: drop each controller-link datagram, either way, with probability P")
     p.add_argument("--report", default=None, metavar="PATH", help="write a JSON run report here on exit")
@@ -144,6 +150,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--drop: a probability in [0, 1), got {args.drop:g}")
     if not 1 <= args.system_id <= 255:
         raise InputError(f"--system-id: must be in 1..255, got {args.system_id}")
+    if args.controller_sysid is not None and not 1 <= args.controller_sysid <= 255:
+        raise InputError(f"--controller-sysid: must be in 1..255, got {args.controller_sysid}")
+    peer = parse_host_port(args.controller_peer, "--controller-peer") if args.controller_peer else None
+    key = key_from_options(args, "rctfc sim")
     scenario = load_scenario(args.scenario)
     from dataclasses import replace
 
@@ -163,7 +173,8 @@ def run(args: argparse.Namespace) -> int:
                          link_timeout_s=args.link_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
                          stream_rates_hz=_parse_rates(args.stream_rate), drop_p=args.drop, autopilot=args.autopilot,
                          mixer=args.mixer, telemetry=args.telemetry, params=parse_param_overrides(args.param_set),
-                         signing_key=parse_signing_key(args.signing_key) if args.signing_key is not None else None,
+                         signing_key=key, controller_peer=peer, controller_sysid=args.controller_sysid,
+                         gcs_policy=args.gcs_policy,
                          truth_path=args.truth)
     server = SimServer(scenario, options)
 
@@ -188,6 +199,9 @@ def run(args: argparse.Namespace) -> int:
               f"{rep['wall_time_s']:.2f} s wall; resends={c['resends']} stale={c['stale_commands']} "
               f"late={c['late']} rejected={sum(v for k, v in c.items() if k.startswith('rejected'))} "
               f"failsafes={rep['failsafes']} crash={rep['crash'] or 'no'}", flush=True)
+        drops = {k: v for k, v in rep["link_counters"].items() if k in LinkCounters.DROP_REASONS and v}
+        print(f"rctfc sim: link input dropped: {' '.join(f'{k}={v}' for k, v in drops.items()) or 'none'}",
+              flush=True)
         if args.report:
             with open(args.report, "w") as f:
                 json.dump(rep, f, indent=2)

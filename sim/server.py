@@ -13,6 +13,17 @@ Clocks
   hold); a step armed in OFFBOARD whose command is not for the previous state counts as `late`.
 
 Streams are timed on a stream clock: sim time, plus wall time spent waiting while nothing steps.
+
+Peers (rctfc/link.py does the checks and counts every drop)
+- The controller link serves one controller: the first whose HEARTBEAT arrives (the handshake), or
+  the one named by `controller_peer` / `controller_sysid`. Nothing is sent on it before that, and
+  nothing from anyone else is read or answered. A new controller can take over only while the
+  vehicle is disarmed and the current one has been silent for `peer_timeout_s`.
+- A ground-station output serves its configured address (udpout) or its first HEARTBEAT sender
+  (udpin). Its policy: `observe` (telemetry and read-only requests; other commands get COMMAND_ACK
+  DENIED) or `command` (also arm/disarm, mode, land). Rotor commands come only from the controller.
+- With a signing key, the controller link and `command` ground stations accept only signed input;
+  `observe` ground stations may be unsigned (they cannot change anything).
 """
 
 from __future__ import annotations
@@ -23,7 +34,7 @@ import select
 import time
 from dataclasses import dataclass, field
 
-from rctfc.link import Link, open_link
+from rctfc.link import CONTROLLER_POLICY, GCS_POLICIES, Link, Policy, is_heartbeat, open_link, sum_counters
 from sim import services, telemetry
 from sim.autopilot import (
     ARM_FORCE_MAGIC,
@@ -48,6 +59,7 @@ LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "SET_ATTITUDE_TARGET", "COMMAND_LON
 MSG_SET_MODE = 11
 MSG_AUTOPILOT_VERSION = 148
 MSG_HOME_POSITION = 242
+BAD_DATA = ("bad_crc", "unsigned", "bad_signature", "replay", "future")  # the report's `bad_data` sums these
 
 
 @dataclass
@@ -70,16 +82,25 @@ class SimOptions:
     truth_path: str | None = None  # write the true state of every control step here (sim/truth.py)
     telemetry: str = "paired"  # paired: the state pair every tick | realistic: streams at their own rates
     params: list[tuple[str, float]] = field(default_factory=list)  # start values (--param-set NAME=VALUE)
+    controller_peer: tuple[str, int] | None = None  # the only address the controller link serves
+    controller_sysid: int | None = None  # the only system id the controller link serves
+    gcs_policy: str = "observe"  # what ground stations may do (rctfc.link.GCS_POLICIES)
+    peer_timeout_s: float = 3.0  # disarmed and silent this long (wall): a new controller may claim the link
 
 
 class Output:
     """One MAVLink output (the controller link or a ground station) with its own stream rates."""
 
-    def __init__(self, link: Link, is_controller: bool, rates_hz: dict[str, float] | None = None) -> None:
+    def __init__(self, link: Link, is_controller: bool, rates_hz: dict[str, float] | None, policy: Policy) -> None:
         self.link = link
         self.is_controller = is_controller
+        self.policy = policy
         self.streams = StreamSchedule(rates_hz)
-        self.peer_seen = False
+        self.claims_seen = 0  # the link's claims greeted with a HEARTBEAT
+
+    def describe(self) -> dict:
+        return {"role": "controller" if self.is_controller else "gcs", "url": self.link.url,
+                "policy": self.policy.name, "peer": self.link.gate.describe(), **self.link.counters.as_dict()}
 
 
 class SimServer:
@@ -110,21 +131,21 @@ class SimServer:
             "steps": 0, "resends": 0, "stale_commands": 0, "late": 0, "free_run_steps": 0,
             "rejected_target": 0, "rejected_group": 0, "rejected_range": 0, "rejected_non_finite": 0,
             "rejected_unsupported": 0,
-            "rejected_source": 0, "forwarded": 0,
+            "forwarded": 0,
         }
         self.stop_requested = False
-        sid = options.system_id
         rates = {**DEFAULT_RATES_HZ, **options.stream_rates_hz}
-        key = options.signing_key
         ctrl_rates = {**REALISTIC_RATES_HZ[options.autopilot], **options.stream_rates_hz} if self.realistic else rates
-        link = open_link(options.link_url, sid, 1, key)
+        link = self._open(options.link_url, CONTROLLER_POLICY)
         self.wire: DelayedLink | None = None
         wire_s = (self.scenario.sensor_delay_s, self.scenario.sensor_jitter_s)
         if self.realistic and (wire_s[0] > 0 or wire_s[1] > 0):
             link = self.wire = DelayedLink(link, *wire_s, seed=scenario.seed)
             self.wire.clock = time.monotonic
-        self.controller = Output(link, True, ctrl_rates)
-        self.outputs = [self.controller] + [Output(open_link(u, sid, 1, key), False, rates) for u in options.gcs_urls]
+        self.controller = Output(link, True, ctrl_rates, CONTROLLER_POLICY)
+        gcs_policy = GCS_POLICIES[options.gcs_policy]
+        self.outputs = [self.controller] + [Output(self._open(u, gcs_policy), False, rates, gcs_policy)
+                                            for u in options.gcs_urls]
         if options.drop_p > 0:
             self.controller.link.set_drop(options.drop_p, scenario.seed)
         self._polls = 0
@@ -141,6 +162,20 @@ class SimServer:
     def _personality(options: SimOptions):
         p = PERSONALITIES[options.autopilot]
         return with_actuator_mixer(p) if options.mixer == "quad-plus" else p
+
+    def _open(self, url: str, policy: Policy) -> Link:
+        """A link that serves one peer (module docstring); signed input only if it may command."""
+        o = self.options
+        link = open_link(url, o.system_id, 1)
+        if o.signing_key is not None:
+            link.enable_signing(o.signing_key, accept_unsigned=policy is GCS_POLICIES["observe"])
+        if policy is CONTROLLER_POLICY:
+            claim = is_heartbeat if o.controller_peer is None else _anything  # a named peer needs no handshake
+            link.pin(o.controller_peer, o.controller_sysid, None, claim, True, o.peer_timeout_s,
+                     lambda: self.autopilot.armed)
+        else:
+            link.pin(claim=is_heartbeat, pin_ids=False, timeout_s=o.peer_timeout_s, locked=lambda: False)
+        return link
 
     # --- time ---------------------------------------------------------------------------------
     @property
@@ -288,9 +323,15 @@ class SimServer:
         mtype = m.get_type()
         if mtype in ("SET_ACTUATOR_CONTROL_TARGET", "SET_ATTITUDE_TARGET"):
             return self._on_setpoint(out, m)
-        if not out.peer_seen:
-            out.peer_seen = True
+        if out.claims_seen != out.link.gate.claims:  # a new peer: greet it at once
+            out.claims_seen = out.link.gate.claims
             out.link.send(telemetry.heartbeat(out.link.mav, self.autopilot))
+        if not out.policy.allows(m):
+            out.link.counters.refused += 1
+            if mtype in ("COMMAND_LONG", "COMMAND_INT") and self._for_us(m):
+                out.link.send(out.link.mav.command_ack_encode(m.command, MAV_RESULT_DENIED, 0, 0,
+                                                              m.get_srcSystem(), m.get_srcComponent()))
+            return False
         if mtype in ("COMMAND_LONG", "COMMAND_INT"):
             self._on_command(out, m)
         elif mtype == "SET_MODE":
@@ -316,8 +357,8 @@ class SimServer:
     def _on_setpoint(self, out: Output, m) -> bool:
         """An offboard setpoint: validated, matched to the tick in lockstep, handed to the input stages.
         True if it is the current tick's command."""
-        if not out.is_controller:
-            self.counters["rejected_source"] += 1
+        if not out.is_controller:  # (ground-station policies never allow it: a second guard)
+            out.link.counters.refused += 1
             return False
         ap = self.autopilot
         attitude = m.get_type() == "SET_ATTITUDE_TARGET"
@@ -463,6 +504,7 @@ class SimServer:
 
     def report(self) -> dict:
         wall = time.monotonic() - self._t0_wall
+        link_totals = sum_counters(o.link.counters for o in self.outputs)
         return {
             "sim_time_s": self.t_s,
             "scenario": self.scenario.name,
@@ -482,8 +524,10 @@ class SimServer:
             "stream_rates_hz": self._controller_rates_hz(),
             "crash": self.autopilot.crash_reason,
             "failsafes": self.autopilot.failsafe_count,
-            "counters": {**self.counters, "bad_data": sum(o.link.bad_data for o in self.outputs),
-                         "dropped": getattr(self.controller.link, "dropped", 0)},
+            "counters": {**self.counters, "bad_data": sum(link_totals[k] for k in BAD_DATA),
+                         "dropped": self.controller.link.counters.injected_drops},
+            "link_counters": link_totals,
+            "links": [o.describe() for o in self.outputs],
             "signed": self.options.signing_key is not None,
             "position_ned_m": list(self.plant.pos),
         }
@@ -503,3 +547,7 @@ class SimServer:
         self._flush_statustexts()
         for out in self.outputs:
             out.link.close()
+
+
+def _anything(m) -> bool:
+    return True

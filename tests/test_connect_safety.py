@@ -41,7 +41,7 @@ def tlog_messages(path):
 
 def test_without_arm_it_waits_for_the_pilot_with_setpoints_streaming_first(sim_factory, tmp_path):
     gcs = free_port()
-    sim = sim_factory("--realtime", "--gcs", f"udpout:127.0.0.1:{gcs}")
+    sim = sim_factory("--realtime", "--gcs", f"udpout:127.0.0.1:{gcs}", "--gcs-policy", "command")  # may arm
     pilot = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs}", source_system=255)
     proc = subprocess.Popen([*CONTROL, "mission/hover.yaml", "--connect", sim.connect_url, "--clock", "fixed",
                              "--duration", "2", "--log-folder", str(tmp_path / "log")], cwd=ROOT,

@@ -27,7 +27,7 @@ def test_udp_pair_round_trip_packs_both_messages_in_one_datagram():
                     server.mav.local_position_ned_encode(7, 1, 2, 3, 0, 0, 0))
         msgs = client.recv(2.0)
         assert [m.get_type() for m in msgs] == ["ATTITUDE_QUATERNION", "LOCAL_POSITION_NED"]
-        assert [m.get_seq() for m in msgs] == [0, 1] and server.packets_out == 1
+        assert [m.get_seq() for m in msgs] == [0, 1] and server.counters.datagrams_out == 1
         assert client.recv(0.0) == []  # nothing more queued: polling returns at once
     finally:
         server.close()
@@ -48,7 +48,7 @@ def test_garbage_is_counted_and_the_next_datagram_still_parses():
             if got:
                 break
         assert [m.get_type() for m in got] == ["HEARTBEAT"] and got[0].get_srcSystem() == 9
-        assert server.bad_data >= 1
+        assert server.counters.bad_crc >= 1
     finally:
         raw.close()
         server.close()

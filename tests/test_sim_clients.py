@@ -12,6 +12,7 @@ import socket
 import time
 from pathlib import Path
 
+import pytest
 from conftest import recv_until
 from pymavlink import mavutil
 
@@ -181,12 +182,15 @@ def test_sys_status_says_armable_and_no_fence_breach(sim_factory):
         assert st.onboard_control_sensors_present & bit and st.onboard_control_sensors_health & bit
 
 
-def test_ground_station_link_answers_the_same_requests(sim_factory):
-    """MAVProxy/MAVSDK sit on a --gcs udpout link: requests arriving there are answered there."""
+@pytest.mark.parametrize("policy, arm_result", [("observe", ML.MAV_RESULT_DENIED), ("command", ML.MAV_RESULT_ACCEPTED)])
+def test_ground_station_link_answers_the_same_requests(sim_factory, policy, arm_result):
+    """MAVProxy/MAVSDK sit on a --gcs udpout link: requests arriving there are answered there; arming
+    only with --gcs-policy command (observe, the default, refuses it with COMMAND_ACK DENIED)."""
     gsock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     gsock.bind(("127.0.0.1", 0))
     gsock.settimeout(0.5)
-    sim = sim_factory("--realtime", "--gcs", f"udpout:127.0.0.1:{gsock.getsockname()[1]}")
+    args = ("--gcs-policy", policy) if policy != "observe" else ()
+    sim = sim_factory("--realtime", "--gcs", f"udpout:127.0.0.1:{gsock.getsockname()[1]}", *args)
     parser = mavutil.mavlink.MAVLink(None)
     gcs = mavutil.mavlink.MAVLink(None, srcSystem=255, srcComponent=230)
 
@@ -207,7 +211,7 @@ def test_ground_station_link_answers_the_same_requests(sim_factory):
     gsock.sendto(gcs.command_long_encode(1, 0, ML.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0).pack(gcs),
                  sim_addr)  # MAVProxy "arm throttle" (target component 0)
     ack, _ = receive_until(lambda m: m.get_type() == "COMMAND_ACK")
-    assert (ack.command, ack.result, ack.target_system, ack.target_component) == (400, 0, 255, 230)
+    assert (ack.command, ack.result, ack.target_system, ack.target_component) == (400, arm_result, 255, 230)
     gsock.sendto(gcs.param_request_list_encode(1, 1).pack(gcs), sim_addr)
     pv, _ = receive_until(lambda m: m.get_type() == "PARAM_VALUE")
     assert pv.param_count >= 3 and pv.param_index == 0

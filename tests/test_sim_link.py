@@ -387,4 +387,5 @@ def test_fuzzed_datagrams_are_counted_and_never_break_lockstep(sim_factory, tmp_
     assert t == 200  # every real command stepped exactly once
     assert sim.stop() == 0
     rep = json.loads(report.read_text())
-    assert rep["counters"]["bad_data"] >= 100 and rep["counters"]["steps"] == 200
+    # The junk came from another address than the controller's: dropped unread, each datagram counted.
+    assert rep["link_counters"]["stranger"] == 200 and rep["counters"]["steps"] == 200

@@ -15,7 +15,7 @@ from rctfc.cliargs import (
     writable_folder,
 )
 from rctfc.errors import EXIT_INTERRUPTED, InputError, RctfcError
-from rctfc.link import parse_signing_key
+from rctfc.link import add_key_arguments, key_from_options
 from rctfc.node.output import FIXED_CLOCK_DEFAULTS, PROFILES, rct_stages
 
 CONTROLLERS = ("rct", "pid", "se3")
@@ -33,8 +33,7 @@ def add_controller_arguments(p: argparse.ArgumentParser) -> None:
     add_alias(p, "--rate", "--control-rate", "control_rate", type=float)
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="fly only the first S seconds of the mission (short test variants)")
-    p.add_argument("--signing-key", default=None, metavar="KEY",
-                   help="MAVLink 2 signing key shared with the vehicle (64 hex digits or a passphrase)")
+    add_key_arguments(p)  # MAVLink 2 signing key shared with the vehicle
     p.add_argument("--output", choices=PROFILES, default="rotors",
                    help="what is sent to the autopilot (rctfc/node/output.py): rotors (per-rotor commands, the "
                         "bundled simulator), px4-actuators (group-0 torques + thrust, PX4 <= 1.13), attitude "
@@ -190,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--stale-timeout and --lost-timeout: need 0 < stale < lost, got "
                          f"{args.stale_timeout:g} and {args.lost_timeout:g}")
     check_link_url(args.connect, "--connect")
-    key = parse_signing_key(args.signing_key) if args.signing_key is not None else None
+    key = key_from_options(args, "rctfc control")
     log_dir = writable_folder(args.log_folder, "--log") if args.log_folder else None
     if log_dir is None and args.log_dir:
         log_dir = flight_folder(args.log_dir, mission.name, scenario.name, controller_label(args))

@@ -11,6 +11,11 @@ Stale telemetry (no new state for `stale_s` wall seconds) is reported and the la
 (the autopilot holds it too); after `lost_s` the node gives up (exit 3). At the end of the mission,
 on Ctrl-C or on any error, the vehicle is disarmed if it is on the ground, else switched to AUTO.LAND
 (the autopilot lands and disarms), and the logs are flushed.
+
+Trust: the link serves only the vehicle (its address, its autopilot component 1 and the system id of
+its first autopilot HEARTBEAT); everything else is dropped and counted (rctfc/link.py), so HEARTBEAT
+and STATUSTEXT events count only from the vehicle. State time stamps must be plausible (`StateClock`):
+a refused one is counted (`implausible`) and never steps or ends the mission.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from rctfc.link import open_link
 from rctfc.node.flightlog import FlightLog, TrackingStats
 from rctfc.node.modes import PX4, decode, modes_for
 from rctfc.node.output import RotorsOutput, profile_code
+from rctfc.node.stateclock import NEW, RESENT, StateClock
 from rctfc.node.vehicle_info import VehicleInfo, observe
 from rctfc.types import VehicleState
 
@@ -98,6 +104,7 @@ class OffboardNode:
     # --- connection ------------------------------------------------------------------------------
     def connect(self) -> None:
         self.link = open_link(self.cfg.link_url, 1, COMP_ONBOARD_COMPUTER, self.cfg.signing_key)
+        self.link.pin(component=1, claim=_is_autopilot_heartbeat)  # the vehicle's address is the URL's
         if self.log is not None:
             self.link.tap = self.log.tap
         deadline = time.monotonic() + self.cfg.heartbeat_timeout_s
@@ -107,7 +114,7 @@ class OffboardNode:
                 self._heartbeat()
                 next_hb = time.monotonic() + 0.5
             for m in self.link.recv(0.1):
-                if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1 and m.autopilot != MAV_AUTOPILOT_INVALID:
+                if _is_autopilot_heartbeat(m):
                     self.target_system = m.get_srcSystem()
                     self.info.autopilot = m.autopilot
                     self.modes = modes_for(m.autopilot)
@@ -169,6 +176,7 @@ class OffboardNode:
         self._next_progress_s = 0.0
         self._last_ms = -1
         self._cached = None
+        self._clock = StateClock(1000.0 / self.cfg.rate_hz if self.cfg.rate_hz else 20.0)
         att = None
         self._last_fresh = time.monotonic()
         next_hb = self._last_fresh + 1.0
@@ -205,12 +213,17 @@ class OffboardNode:
     def _on_state(self, att, m) -> bool:
         """One state pair: a control cycle, or the cached answer to a re-sent state. True at the mission end."""
         t_ms = m.time_boot_ms
-        if t_ms == self._last_ms and self._cached is not None:
+        verdict = self._clock.update(t_ms, time.monotonic())
+        if verdict == RESENT and self._cached is not None:
             self.link.send(self._cached)  # the state was re-sent: answer with the same command
             self.resent += 1
             return False
-        if t_ms < self._last_ms:
-            return False  # stale (reordered) state
+        if verdict != NEW:  # reordered, or a jump no clock makes: refused, counted
+            self.link.counters.implausible += 1
+            if self.link.counters.implausible <= 3:
+                self.events.append(f"implausible state time stamp {t_ms} ms ({verdict}) after {self._last_ms} ms: "
+                                   "refused")
+            return False
         if self.cycles == 1 and self.cfg.rate_hz:
             self._check_period(t_ms - self._last_ms)
         self._last_ms = t_ms
@@ -287,11 +300,12 @@ class OffboardNode:
             print(f"rctfc control: warning: {text}", file=sys.stderr, flush=True)
 
     def _on_other(self, m) -> None:
+        if m.get_srcComponent() != 1 or m.get_srcSystem() != self.target_system:
+            return  # (the link admits only the vehicle; a second guard for vehicle events)
         mtype = m.get_type()
         observe(self.info, m)
         if mtype == "HEARTBEAT":
-            if m.get_srcComponent() == 1 and m.get_srcSystem() == self.target_system:
-                self._on_heartbeat(m)
+            self._on_heartbeat(m)
         elif mtype == "STATUSTEXT":
             text = m.text
             self.events.append(text)
@@ -338,4 +352,10 @@ class OffboardNode:
             "crash": self.crash,
             "events": self.events[-20:],
             **self.extra_summary,
+            "link_counters": self.link.counters.as_dict() if self.link is not None else None,
         }
+
+
+def _is_autopilot_heartbeat(m) -> bool:
+    """The handshake that pins the vehicle: a HEARTBEAT of an autopilot (component 1)."""
+    return m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1 and m.autopilot != MAV_AUTOPILOT_INVALID
