@@ -679,8 +679,9 @@ def key_from_options(args, prog: str) -> bytes | None:
     if key_file is not None:
         return read_key_file(key_file)
     if key_text is not None:
+        key = parse_signing_key(key_text)
         print(f"{prog}: warning: --signing-key puts the key on the command line, where `ps` shows it to every "
               f"user; use --signing-key-file PATH or {KEY_ENV}", file=sys.stderr, flush=True)
-        return parse_signing_key(key_text)
+        return key
     env = os.environ.get(KEY_ENV)
     return parse_signing_key(env, KEY_ENV) if env is not None else None

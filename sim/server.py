@@ -54,6 +54,7 @@ from sim.truth import TruthLog
 from sim.wire import DelayedLink
 
 GCS_DRAIN_POLLS = 50
+DRAIN_MAX = 64  # datagrams read from one socket per drain: a flooded port cannot stall the loop
 LOCAL_ONLY = {"SET_ACTUATOR_CONTROL_TARGET", "SET_ATTITUDE_TARGET", "COMMAND_LONG", "COMMAND_INT", "TIMESYNC",
               "PING", "SET_MODE", "REQUEST_DATA_STREAM", "SET_MESSAGE_INTERVAL", *services.HANDLED}
 MSG_SET_MODE = 11
@@ -227,15 +228,25 @@ class SimServer:
         got = False
         if self._polls % GCS_DRAIN_POLLS == 0:
             for out in self.outputs[1:]:
-                while msgs := out.link.recv(0.0):
-                    got = self._handle_all(out, msgs) or got
+                got = self._drain(out) or got
         if spin_s > 0.0 and (msgs := ctrl.link.recv(min(spin_s, timeout_s), spin_s)):
             return self._handle_all(ctrl, msgs) or got
         ready, _, _ = select.select(self._fds, [], [], max(0.0, timeout_s - spin_s))
         for fd in ready:
-            out = self._by_fd[fd]
-            while msgs := out.link.recv(0.0):
+            got = self._drain(self._by_fd[fd]) or got
+        return got
+
+    def _drain(self, out: Output) -> bool:
+        """Handle up to DRAIN_MAX queued datagrams of one output (dropped ones too: they count)."""
+        got = False
+        counters = out.link.counters
+        for _ in range(DRAIN_MAX):
+            before = counters.datagrams_in
+            msgs = out.link.recv(0.0)
+            if msgs:
                 got = self._handle_all(out, msgs) or got
+            elif counters.datagrams_in == before:
+                break  # nothing queued
         return got
 
     def _wait_lockstep(self) -> bool:

@@ -126,7 +126,7 @@ def _fly(tmp_path, name: str, attack_n: int) -> dict:
                         time.sleep(lag)
             result["attack_s"] = time.monotonic() - t0
             assert ctl.poll() is None, "the flight ended before the attack did: lengthen it"
-            time.sleep(0.2)
+            time.sleep(0.5)  # the queues drain
             result["rss_kb"] = (rss0, (rss_kb(sim.proc.pid), rss_kb(ctl.pid)))
             result["drops"] = {"sim": udp_drops(sim.proc.pid, sim_port), "gcs": udp_drops(sim.proc.pid, gcs_port),
                                "ctl": udp_drops(ctl.pid, ctl_port)}
