@@ -140,7 +140,7 @@ class Sim:
         cmd = [sys.executable, "-m", "sim", "--realtime", "--scenario", scenario, "--autopilot", autopilot,
                "--link", f"udpin:127.0.0.1:{self.link_port}", "--report", str(self.report_path)]
         if gcs_port is not None:
-            cmd += ["--gcs", f"udpout:127.0.0.1:{gcs_port}"]
+            cmd += ["--gcs", f"udpout:127.0.0.1:{gcs_port}", "--gcs-policy", "command"]  # the clients arm and land
         self.proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      env=dict(os.environ, PYTHONUNBUFFERED="1"))
         first = self.proc.stdout.readline()
