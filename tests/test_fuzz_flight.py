@@ -82,7 +82,7 @@ def _datagrams(rng: random.Random, n: int) -> list[bytes]:
     return pool
 
 
-def _fly(tmp_path, name: str, attack_n: int) -> dict:
+def _fly(tmp_path, name: str, attack_n: int, duration_s: float) -> dict:
     gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     gcs.bind(("127.0.0.1", 0))
     gcs.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
@@ -90,9 +90,8 @@ def _fly(tmp_path, name: str, attack_n: int) -> dict:
     sim = SimProcess("--scenario", "nominal", "--gcs", f"udpout:127.0.0.1:{gcs.getsockname()[1]}",
                      "--report", str(report))
     log = tmp_path / name
-    duration = "4" if attack_n <= 5000 else "40"
     ctl = subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--arm", "mission/hover.yaml", "--connect",
-                            sim.connect_url, "--duration", duration, "--log-folder", str(log), "--progress"],
+                            sim.connect_url, "--duration", str(duration_s), "--log-folder", str(log), "--progress"],
                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     sent = {"sim": 0, "gcs": 0, "ctl": 0}
     result: dict = {"sent": sent}
@@ -147,8 +146,9 @@ def _fly(tmp_path, name: str, attack_n: int) -> dict:
 
 
 def _check(tmp_path, n: int) -> dict:
-    clean = _fly(tmp_path, "clean", 0)
-    hit = _fly(tmp_path, "attacked", n)
+    duration_s = 4.0 if n <= 5000 else 40.0  # longer than the attack takes
+    clean = _fly(tmp_path, "clean", 0, duration_s)
+    hit = _fly(tmp_path, "attacked", n, duration_s)
     assert hit["csv"] == clean["csv"] and len(clean["csv"]) > 1000  # bit-identical trajectory
     assert hit["run"]["tracking"] == clean["run"]["tracking"] and hit["run"]["failsafes"] == 0
     sim_links, ctl = hit["sim"]["links"], hit["run"]["link_counters"]
