@@ -38,7 +38,7 @@ from rctfc.cliargs import (
     resolve_mission,
 )
 from rctfc.errors import EXIT_INTERRUPTED, InputError, LinkError
-from rctfc.node.cli import add_controller_arguments, controller_label
+from rctfc.node.cli import add_controller_arguments, clock_of, controller_label
 
 EXIT_VERDICT_FAILED = 1
 
@@ -252,6 +252,8 @@ def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, t
         cmd += ["--param-set", pair]
     if args.connect is None and args.autopilot == "ardupilot" and args.output in ("attitude", "rates"):
         cmd += ["--param-set", "GUID_OPTIONS=8"]  # our own simulator: SET_ATTITUDE_TARGET thrust is thrust
+    if args.clock is None:
+        cmd += ["--clock", clock_of(args)]  # realistic telemetry has no paired state: the fixed clock
     for flag in ("hover_throttle", "clock", "fence_radius", "fence_height", "tilt_limit"):
         if getattr(args, flag) is not None:
             cmd += ["--" + flag.replace("_", "-"), str(getattr(args, flag))]

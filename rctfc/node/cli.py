@@ -155,7 +155,11 @@ def build(args: argparse.Namespace):
 
 
 def clock_of(args: argparse.Namespace) -> str:
-    return args.clock or ("lockstep" if args.output == "rotors" else "fixed")
+    """--clock, else fixed for real-autopilot profiles and for the simulator's realistic telemetry (fly)."""
+    if args.clock:
+        return args.clock
+    realistic = getattr(args, "telemetry", "paired") == "realistic"
+    return "lockstep" if args.output == "rotors" and not realistic else "fixed"
 
 
 def safety_limits(args: argparse.Namespace, mission):
