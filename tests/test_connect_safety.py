@@ -82,9 +82,10 @@ def test_ardupilot_refuses_what_it_does_not_take(sim_factory, tmp_path):
     r = control(sim.connect_url, tmp_path / "a", "--output", "attitude", "--arm")
     assert r.returncode == 2, r.stdout + r.stderr
     assert "GUID_OPTIONS = 0 lacks bit 3" in r.stderr
-    r = control(sim.connect_url, tmp_path / "b", "--output", "rotors", "--arm")
-    assert r.returncode == 2 and "--output rotors: ArduPilot does not accept it" in r.stderr, r.stderr
-    for sub in ("a", "b"):
+    for sub, profile in (("b", "rotors"), ("c", "px4-actuators")):
+        r = control(sim.connect_url, tmp_path / sub, "--output", profile, "--arm")
+        assert r.returncode == 2 and f"--output {profile}: ArduPilot does not accept it" in r.stderr, r.stderr
+    for sub in ("a", "b", "c"):
         msgs = tlog_messages(tmp_path / sub / "log" / "flight.tlog")
         assert not any(m.get_type() == "COMMAND_LONG" and m.command in (400, 176) for m in msgs)
 
