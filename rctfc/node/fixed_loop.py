@@ -164,7 +164,7 @@ class FixedRateLoop:
         node = self.node
         cfg = node.cfg
         link = node.link
-        spin_s = min(cfg.spin_s, 0.2 / self.rate_hz)
+        spin_s = 0.0  # the clock sleeps between cycles (no lockstep round trip to hurry)
         t0 = time.monotonic()
         next_hb = next_ts = t0
         last_state = t0
