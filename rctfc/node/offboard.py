@@ -112,7 +112,7 @@ class OffboardNode:
         while time.monotonic() < deadline:
             if time.monotonic() >= next_hb:
                 self._heartbeat()
-                next_hb = time.monotonic() + 0.5
+                next_hb = time.monotonic() + 0.1  # a udpin vehicle learns our address from it
             for m in self.link.recv(0.1):
                 if _is_autopilot_heartbeat(m):
                     self.target_system = m.get_srcSystem()
