@@ -28,8 +28,9 @@ def add_controller_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="controller option, e.g. --set gain_reading=literal --set g_tau=250,250,100 (repeatable)")
     p.add_argument("--control-rate", type=float, default=None, metavar="HZ",
-                   help="control rate in Hz (default: the scenario's control_rate_hz; rctfc fly also sets the "
-                        "simulator's)")
+                   help="control rate in Hz (default: the scenario's control_rate_hz on the lockstep clock, where "
+                        "rctfc fly also sets the simulator's; on the fixed clock the profile's: 250 Hz rotors and "
+                        "px4-actuators, 100 Hz attitude and rates)")
     add_alias(p, "--rate", "--control-rate", "control_rate", type=float)
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="fly only the first S seconds of the mission (short test variants)")
