@@ -34,7 +34,7 @@ def test_paper_sine_in_every_profile_on_realistic_telemetry(tmp_path, autopilot,
     clock = s["clock"]
     assert clock["clock"] == "fixed" and clock["safety_breach"] is None
     for name, want in clock["requested_rates_hz"].items():  # SET_MESSAGE_INTERVAL was honoured
-        assert clock["stream_rates_hz"][name] > 0.8 * want, clock
+        assert clock["mission_stream_rates_hz"][name] > 0.8 * want, clock
     assert r.sim_report["telemetry"] == "realistic" and r.sim_report["autopilot"] == autopilot
     assert not r.sim_report["crash"] and r.sim_report["failsafes"] == 0
     health = (f"{s['control_cycles']} cycles in {s['flown_s']:.1f} s at {clock['rate_hz']:g} Hz, "

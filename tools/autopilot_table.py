@@ -71,7 +71,7 @@ def fly_row(name: str, duration_s: float, work: Path) -> dict:
     nominal = load_scenario("paper").nominal
     row = {"row": name, "autopilot": autopilot, "output": output, "exit_code": r.exit_code,
            "outcome": s.get("outcome", r.control_output.strip().splitlines()[-1:]),
-           "rate_hz": clock.get("rate_hz"), "stream_rates_hz": clock.get("stream_rates_hz"),
+           "rate_hz": clock.get("rate_hz"), "stream_rates_hz": clock.get("mission_stream_rates_hz"),
            "tracking": s.get("tracking"), "tracking_true": r.true_tracking,
            "chatter_thrust_mg": thrust_chatter(work / name / "log" / "flight.csv", 5.0,
                                                nominal.mass_kg * nominal.g_m_s2),
@@ -87,7 +87,8 @@ def markdown(rows: list[dict], load: str, duration_s: float) -> str:
     for r in rows:
         tr, tt = r["tracking"] or {}, r["tracking_true"] or {}
         if r["exit_code"] != 0 or not tr.get("rms_m"):
-            out.append(f"| {r['autopilot']} | {r['output']} | {r['rate_hz'] or '-'} | - | failed: {r['outcome']} "
+            rate = f"{r['rate_hz']:g}" if r["rate_hz"] else "-"
+            out.append(f"| {r['autopilot']} | {r['output']} | {rate} | - | failed: {r['outcome']} "
                        f"| - | - | - | {' '.join(r['options'])} |")
             continue
         rms = tr["rms_m"]

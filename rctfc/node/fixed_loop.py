@@ -14,6 +14,9 @@ Sequence (the lockstep path in offboard.py stays for the bundled simulator's pai
    armed in that mode, the controller starts fresh and the mission clock starts;
 5. fly at the fixed rate; a geofence or tilt breach (safety.py) switches to the land mode and ends
    the flight (exit 4); leaving the mode, disarming, failsafe or lost telemetry end it too.
+No fresh state (none within `Propagator.max_dt_s`): the last setpoint is held for `--stale-timeout`, then
+the stream stops, so that the autopilot's own offboard-loss failsafe acts (PX4 COM_OF_LOSS_T, ArduPilot
+GUID_TIMEOUT) instead of a rotor command held blind; after `--lost-timeout` the node gives up (exit 3).
 Commands in the loop are sent without blocking (the COMMAND_ACK is awaited between cycles), so the
 setpoint stream never pauses. The node's finish() hands the vehicle over (LAND, or disarm on the ground).
 """
@@ -39,6 +42,7 @@ WARN_RATE_FRACTION = 0.8
 COMMAND_RETRY_S = 0.5
 TIMESYNC_PERIOD_S = 0.25  # a clock that drifts (a loaded simulator) is followed within about a second
 PREFLIGHT_S = 0.5  # stream rates are measured over this much pre-stream before anything is armed
+PREFLIGHT_MIN_S = 0.2  # ... and never less, even with --prestream 0
 
 
 def requested_rates(rate_hz: float) -> dict[int, float]:
@@ -76,6 +80,7 @@ class FixedRateLoop:
         self.stale_cycles = 0
         self.prestream_setpoints = 0
         self._cmd: _Command | None = None
+        self._mission_counts: tuple[float, dict[int, int]] | None = None
         self._ts1_sent: set[int] = set()
 
     # ------------------------------------------------------------------------------ helpers
@@ -189,13 +194,15 @@ class FixedRateLoop:
             state = self.prop.state_at(t_v) if t_v is not None else None
             if state is None:
                 self.stale_cycles += 1
-                if now - last_state > cfg.stale_s and not stale_reported:
+                stale = now - last_state > cfg.stale_s
+                if stale and not stale_reported:
                     stale_reported = True
-                    self._say(f"stale telemetry at t={node.t_rel_s:.3f} s: holding the last setpoint")
+                    self._say(f"stale telemetry at t={node.t_rel_s:.3f} s: setpoints stopped, the autopilot's "
+                              "offboard-loss failsafe takes over")
                 if now - last_state > cfg.lost_s:
                     raise LinkError(f"telemetry lost for {cfg.lost_s:g} s at t={node.t_rel_s:.3f} s")
-                if node._cached is not None:
-                    link.send(node._cached)  # hold: keep the stream alive
+                if node._cached is not None and not stale:
+                    link.send(node._cached)  # a short gap: hold the last setpoint; then stop (module docstring)
                 continue
             last_state, stale_reported = now, False
             t_ms = int(t_v * 1000.0)
@@ -235,7 +242,7 @@ class FixedRateLoop:
         in its hold mode while the pre-stream completes)."""
         node = self.node
         if self.phase == "prestream":
-            if now - t0 < min(PREFLIGHT_S, self.prestream_s) or self.prestream_setpoints < 3:
+            if now - t0 < max(PREFLIGHT_MIN_S, min(PREFLIGHT_S, self.prestream_s)) or self.prestream_setpoints < 3:
                 return
             self.preflight(now - t0)
             if node.armed:
@@ -280,14 +287,25 @@ class FixedRateLoop:
         node.t_rel_s = 0.0
         self.safety.set_origin(node.trajectory.sample(0.0).pos)  # the fence is around the mission's start
         self.phase = "mission"
+        self._mission_counts = (now, dict(self.counts))
         self._say(f"{node.modes.offboard_name}: mission started on the fixed {self.rate_hz:g} Hz clock "
                   f"(vehicle clock from {self.vclock.source}; limits {self.safety.limits.describe()})")
+
+    def mission_rates_hz(self) -> dict[str, float]:
+        """Stream rates measured over the mission (the preflight figures cover only the pre-stream)."""
+        if self._mission_counts is None:
+            return {}
+        t0, c0 = self._mission_counts
+        dt = max(1e-9, time.monotonic() - t0)
+        return {"ATTITUDE_QUATERNION": (self.counts[MSG_ATTITUDE_QUATERNION] - c0[MSG_ATTITUDE_QUATERNION]) / dt,
+                "LOCAL_POSITION_NED": (self.counts[MSG_LOCAL_POSITION_NED] - c0[MSG_LOCAL_POSITION_NED]) / dt}
 
     def summary(self) -> dict:
         return {
             "clock": "fixed", "rate_hz": self.rate_hz, "clock_source": self.vclock.source,
             "timesync_rtt_s": self.vclock.rtt_s, "late_ticks": self.clock.late, "stale_cycles": self.stale_cycles,
-            "stream_rates_hz": dict(self.node.info.rates_hz), "requested_rates_hz": {
+            "stream_rates_hz": dict(self.node.info.rates_hz), "mission_stream_rates_hz": self.mission_rates_hz(),
+            "requested_rates_hz": {
                 "ATTITUDE_QUATERNION": self.requested[MSG_ATTITUDE_QUATERNION],
                 "LOCAL_POSITION_NED": self.requested[MSG_LOCAL_POSITION_NED]},
             "safety_breach": self.safety.breach,
