@@ -90,3 +90,14 @@ def test_envelope_follows_a_vehicle_clock_that_falls_behind():
     # stamp - arrival is now 10.1 - 0.1 t; the envelope keeps the last two 1 s windows' maximum (t ~ 2 s),
     # not the old 10.0 s, which would put the control instant ahead of the vehicle's clock
     assert 9.75 < c.envelope_s < 9.95
+
+
+def test_a_clock_estimate_running_ahead_does_not_make_fresh_samples_stale():
+    p = Propagator(mass_kg=2.0)
+    p.set_thrust(2.0 * 9.81)
+    p.on_attitude(10.0, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), arrival_s=100.0)
+    p.on_position(10.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), arrival_s=100.0)
+    assert p.state_at(10.5) is None  # by the vehicle clock alone: 0.5 s old
+    s = p.state_at(10.5, now_s=100.01)  # but it arrived 10 ms ago: at most 60 ms of propagation
+    assert s is not None and s.pos_ned_m[0] == pytest.approx(0.06)
+    assert p.state_at(10.5, now_s=100.3) is None  # really old by the local clock as well

@@ -29,7 +29,7 @@ from rctfc.loopback import fly_loopback  # noqa: E402
 # name -> (autopilot, output, control rate Hz or None for the profile default, extra controller options)
 ROWS: dict[str, tuple[str, str, float | None, tuple[str, ...]]] = {
     "px4-rotors-250": ("px4", "rotors", None, ()),
-    "px4-rotors-100": ("px4", "rotors", 100.0, ("--set", "g_tau=35,35,35")),
+    "px4-rotors-100": ("px4", "rotors", 100.0, ("--set", "g_tau=20,20,20", "--set", "g_p=35,35,35")),
     "px4-actuators-250": ("px4", "px4-actuators", None, ()),
     "px4-attitude-50": ("px4", "attitude", 50.0, ("--set", "g_p=15,15,15")),
     "px4-attitude-100": ("px4", "attitude", None, ()),

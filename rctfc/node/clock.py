@@ -12,7 +12,10 @@ clock; each cycle it takes the newest sample of each kind and brings them to the
 - `Propagator` extrapolates to the control instant t: position and velocity with the acceleration of the
   nominal model, a = g e3 - (f_T / m) R(q) e3 (NED, eq 1) using the last commanded collective thrust,
   and the attitude with the measured body rate, q (x) exp(w dt / 2). The extrapolation is capped at
-  `max_dt_s`; older samples make the state stale, reported by the node.
+  `max_dt_s`; older samples make the state stale, reported by the node. A sample's age is also bounded by
+  its local time since arrival plus MAX_PROPAGATION_LATENCY_S: a vehicle clock estimate that runs ahead
+  (a simulator falling behind real time, TIMESYNC catching up) then neither over-propagates nor makes
+  fresh samples look stale.
 - `ControlClock` says when the next cycle is due (phase kept, never more than one cycle behind).
 """
 
@@ -28,6 +31,7 @@ RTT_GATE = 3.0  # accept TIMESYNC samples whose round trip is within this factor
 OFFSET_SMOOTHING = 0.2
 ENVELOPE_WINDOW_S = 1.0
 MAX_LATENCY_S = 0.5  # a TIMESYNC mapping that makes telemetry older than this on arrival is not believed
+MAX_PROPAGATION_LATENCY_S = 0.05  # link + estimator latency a sample's age may add to its time since arrival
 
 
 class VehicleClock:
@@ -100,6 +104,7 @@ class VehicleClock:
 class Sample:
     t_s: float  # vehicle time stamp
     values: tuple  # (pos, vel) for position, (quat, omega) for attitude
+    arrival_s: float | None = None  # local time of arrival
 
 
 class Propagator:
@@ -115,13 +120,22 @@ class Propagator:
         if math.isfinite(thrust_n):
             self.thrust_n = thrust_n
 
-    def on_attitude(self, t_s: float, quat: Quat, omega: Vec3) -> None:
+    def on_attitude(self, t_s: float, quat: Quat, omega: Vec3, arrival_s: float | None = None) -> None:
         if self.att is None or t_s >= self.att.t_s:
-            self.att = Sample(t_s, (quat, omega))
+            self.att = Sample(t_s, (quat, omega), arrival_s)
 
-    def on_position(self, t_s: float, pos: Vec3, vel: Vec3) -> None:
+    def on_position(self, t_s: float, pos: Vec3, vel: Vec3, arrival_s: float | None = None) -> None:
         if self.pos is None or t_s >= self.pos.t_s:
-            self.pos = Sample(t_s, (pos, vel))
+            self.pos = Sample(t_s, (pos, vel), arrival_s)
+
+    def _dt(self, sample: Sample, t_s: float, now_s: float | None) -> float:
+        """Vehicle seconds from the sample to t_s; with the local time now_s, the age is also bounded by
+        the time since arrival plus MAX_PROPAGATION_LATENCY_S, so that a vehicle clock estimate running
+        ahead (a simulator that fell behind real time) cannot make fresh samples look stale."""
+        dt = t_s - sample.t_s
+        if now_s is not None and sample.arrival_s is not None:
+            dt = min(dt, now_s - sample.arrival_s + MAX_PROPAGATION_LATENCY_S)
+        return dt
 
     def ages_s(self, t_s: float) -> tuple[float, float]:
         """(attitude age, position age) at vehicle time t_s; inf when none yet."""
@@ -129,12 +143,13 @@ class Propagator:
         p = t_s - self.pos.t_s if self.pos is not None else math.inf
         return a, p
 
-    def state_at(self, t_s: float) -> VehicleState | None:
-        """The state propagated to t_s, or None without both samples or when one is older than max_dt_s."""
+    def state_at(self, t_s: float, now_s: float | None = None) -> VehicleState | None:
+        """The state propagated to vehicle time t_s (local time now_s, if known, bounds the ages), or None
+        without both samples or when one is older than max_dt_s."""
         att, pos = self.att, self.pos
         if att is None or pos is None:
             return None
-        dt_a, dt_p = t_s - att.t_s, t_s - pos.t_s
+        dt_a, dt_p = self._dt(att, t_s, now_s), self._dt(pos, t_s, now_s)
         if dt_a > self.max_dt_s or dt_p > self.max_dt_s:
             return None
         q, w = att.values

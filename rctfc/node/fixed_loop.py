@@ -122,12 +122,12 @@ class FixedRateLoop:
         if mid == MSG_ATTITUDE_QUATERNION:
             t = m.time_boot_ms * 1e-3
             self.vclock.on_stamp(t, now)
-            self.prop.on_attitude(t, (m.q1, m.q2, m.q3, m.q4), (m.rollspeed, m.pitchspeed, m.yawspeed))
+            self.prop.on_attitude(t, (m.q1, m.q2, m.q3, m.q4), (m.rollspeed, m.pitchspeed, m.yawspeed), now)
             self.counts[mid] += 1
         elif mid == MSG_LOCAL_POSITION_NED:
             t = m.time_boot_ms * 1e-3
             self.vclock.on_stamp(t, now)
-            self.prop.on_position(t, (m.x, m.y, m.z), (m.vx, m.vy, m.vz))
+            self.prop.on_position(t, (m.x, m.y, m.z), (m.vx, m.vy, m.vz), now)
             self.counts[mid] += 1
         elif m.get_type() == "TIMESYNC":
             if m.tc1 != 0 and m.ts1 in self._ts1_sent:
@@ -191,7 +191,7 @@ class FixedRateLoop:
             if not self.clock.due(now):
                 continue
             t_v = self.vclock.to_vehicle_s(now)
-            state = self.prop.state_at(t_v) if t_v is not None else None
+            state = self.prop.state_at(t_v, now) if t_v is not None else None
             if state is None:
                 self.stale_cycles += 1
                 stale = now - last_state > cfg.stale_s

@@ -46,14 +46,14 @@ MASK_BODY_RATES_IGNORE = 1 | 2 | 4
 MASK_ATTITUDE_IGNORE = 128
 
 # On the fixed-rate clock (asynchronous telemetry) each profile flies at its own default rate with gains
-# whose discretised loops are stable there with one sample of delay (control/stability.py: at 250 Hz the
-# default g_tau = g_p = 50 are; at 100 Hz g_p must stay below about 55; the paper's g_tau = 500 needs
-# about 1 kHz). The lockstep clock keeps the scenario's rate.
+# within what the stability check recommends there with one sample of delay (control/stability.py: at
+# 250 Hz g_tau <= 66 and g_p <= 106, so the defaults g_tau = g_p = 50; at 100 Hz g_p <= 36 in z; the
+# paper's g_tau = 500 needs >= 731 Hz). The lockstep clock keeps the scenario's rate.
 FIXED_CLOCK_DEFAULTS: dict[str, tuple[float, dict[str, str]]] = {
     "rotors": (250.0, {"stability_delay_steps": "1"}),
     "px4-actuators": (250.0, {"stability_delay_steps": "1"}),
-    "attitude": (100.0, {"g_p": "40,40,40", "stability_delay_steps": "1"}),
-    "rates": (100.0, {"g_p": "40,40,40", "stability_delay_steps": "1"}),
+    "attitude": (100.0, {"g_p": "35,35,35", "stability_delay_steps": "1"}),
+    "rates": (100.0, {"g_p": "35,35,35", "stability_delay_steps": "1"}),
 }
 
 
