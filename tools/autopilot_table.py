@@ -83,7 +83,7 @@ def markdown(rows: list[dict], load: str, duration_s: float) -> str:
     out = [f"Paper scenario, mission/paper_sine.yaml, {duration_s:g} s, errors over t >= 5 s; real time, "
            f"`--telemetry realistic`; machine load before/after: {load} (2 cores, shared).", "",
            "| autopilot | output | control Hz | streams att/pos Hz | RMS x / y / z [m] (measured) | RMS norm true [m] "
-           "| saturation [s] | thrust chatter [mg/step] | options |", "|---|---|---|---|---|---|---|---|---|"]
+           "| saturation [s] | thrust chatter [m g per step] | options |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         tr, tt = r["tracking"] or {}, r["tracking_true"] or {}
         if r["exit_code"] != 0 or not tr.get("rms_m"):
