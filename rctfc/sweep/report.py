@@ -157,16 +157,22 @@ def figure(rows: list[dict[str, Any]], cell_list: list[dict[str, Any]], path: Pa
     except ImportError:
         return None
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
-    for c, cell in enumerate(cell_list):
+    per_cell = []
+    for c in range(len(cell_list)):
         x = np.sort(np.array([_num(r["rms_norm_m"]) for r in rows
                               if int(r["cell"]) == c and not _bool(r["failed"])]))
-        x = x[np.isfinite(x) & (x > 0)]
+        per_cell.append(x[np.isfinite(x) & (x > 0)])
+    flown = [x for x in per_cell if len(x)]
+    lo = min((x[0] for x in flown), default=1e-3)
+    hi = max((x[-1] for x in flown), default=1.0)
+    bins = np.logspace(np.log10(lo), np.log10(hi) + 1e-9, 50)  # the same bins for every cell
+    for c, cell in enumerate(cell_list):
+        x = per_cell[c]
         n_all = sum(1 for r in rows if int(r["cell"]) == c)
         if not len(x):
             continue
         label = " ".join(str(v) if k != "mission" else Path(v).stem for k, v in cell.items()
                          if k != "mission" or len({ce["mission"] for ce in cell_list}) > 1)
-        bins = np.logspace(np.log10(x[0]), np.log10(x[-1]) + 1e-9, 40)
         ax1.hist(x, bins=bins, histtype="step", label=label)
         ax2.step(x, np.arange(1, len(x) + 1) / n_all, where="post", label=label)
     for ax in (ax1, ax2):
