@@ -11,7 +11,7 @@ duration_s: 30
 metrics_from_s: 5
 n: 10000
 seed: 0
-chunk: 5000
+chunk: 2500
 controllers:
   - {label: rct, controller: rct}
   - {label: rct_off, controller: rct, options: {rct_enabled: false}}
