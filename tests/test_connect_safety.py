@@ -164,3 +164,32 @@ def test_geofence_breach_hands_the_vehicle_to_land(sim_factory, tmp_path):
     pilot_view = tlog_messages(tmp_path / "log" / "flight.tlog")
     modes = [m.custom_mode for m in pilot_view if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1]
     assert (4 << 16 | 6 << 24) in modes  # AUTO.LAND confirmed by the vehicle
+
+
+def test_ctrl_c_on_the_fixed_clock_hands_the_vehicle_to_land(sim_factory, tmp_path):
+    import signal
+
+    sim = sim_factory("--realtime", "--report", str(tmp_path / "sim.json"))
+    proc = subprocess.Popen([*CONTROL, "mission/hover.yaml", "--connect", sim.connect_url, "--clock", "fixed", "--arm",
+                             "--progress", "--log-folder", str(tmp_path / "log")], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        for line in proc.stdout:  # in the air: past the take-off's first metre
+            if line.startswith("PROGRESS") and float(line.split()[1]) >= 3.0:
+                break
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130
+    info = json.loads((tmp_path / "log" / "run.json").read_text())["summary"]
+    assert info["outcome"] == "interrupted" and info["flown_s"] < 10.0
+    msgs = tlog_messages(tmp_path / "log" / "flight.tlog")
+    sent_land = [m for m in msgs
+                 if m.get_type() == "COMMAND_LONG" and m.command == 176 and (m.param2, m.param3) == (4, 6)]
+    acks = [m for m in msgs if m.get_type() == "COMMAND_ACK" and m.command == 176]
+    assert sent_land and acks and acks[-1].result == 0  # asked for AUTO.LAND, accepted
+    time.sleep(0.5)
+    sim.stop()
+    report = json.loads((tmp_path / "sim.json").read_text())
+    assert report["mode"] == "AUTO.LAND" and not report["crash"], report["mode"]  # the autopilot is landing
