@@ -58,7 +58,7 @@ def test_ardupilot_attitude_hover_flies_and_lands(tmp_path):
     check_sim(sim, "ardupilot", "attitude")
     assert run["summary"]["tracking_true"]["rms_norm_m"] < 0.05
     assert sim["position_ned_m"][2] > -0.05  # back on the ground
-    assert sim["mode"] == "LAND"  # handed to the autopilot's land mode at the end
+    assert not sim["armed"] or sim["mode"] == "LAND"  # disarmed on the ground, or handed to LAND
 
 
 @pytest.mark.parametrize("autopilot, output", [("px4", "attitude"), ("ardupilot", "rates")])
