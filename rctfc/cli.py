@@ -10,7 +10,7 @@ import sys
 
 from rctfc import __version__
 from rctfc.cliargs import HelpFormatter
-from rctfc.errors import EXIT_INTERRUPTED, RctfcError
+from rctfc.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, RctfcError
 
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "sim": ("sim.cli", "run the bundled quadrotor plant simulator (an autopilot on a MAVLink link)"),
@@ -76,6 +76,11 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         return _quiet_broken_pipe()
+    except Exception:  # a bug: its own exit code, with the traceback to report
+        import traceback
+
+        print(f"rctfc {chosen}: internal error (please report):\n{traceback.format_exc()}", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 def _quiet_broken_pipe() -> int:

@@ -5,7 +5,9 @@ EXIT_ERROR = 1
 EXIT_BAD_INPUT = 2
 EXIT_NO_LINK = 3
 EXIT_FAILSAFE = 4
-EXIT_INTERRUPTED = 130
+EXIT_MODE_LEFT = 5  # the vehicle left OFFBOARD (ground station, pilot, autopilot) before the mission's end
+EXIT_INTERNAL = 70  # an unexpected exception (a bug): sysexits' EX_SOFTWARE
+EXIT_INTERRUPTED = 130  # SIGINT; SIGTERM and SIGHUP give 128 + the signal number (143, 129)
 
 
 class RctfcError(Exception):
@@ -30,3 +32,9 @@ class FlightError(RctfcError):
     """Failsafe or crash during a flight."""
 
     exit_code = EXIT_FAILSAFE
+
+
+class ModeLeftError(RctfcError):
+    """The vehicle left OFFBOARD (or was disarmed) before the mission's end, not by our command."""
+
+    exit_code = EXIT_MODE_LEFT

@@ -10,8 +10,10 @@ Signed by default: each flight gets a fresh random MAVLink 2 signing key (or the
 --signing-key-file / $RCTFC_SIGNING_KEY), handed to both children in their environment, never on a
 command line. With --connect the key is the vehicle's: given, or none.
 
-Exit codes: 0 flown (and within --max-rms if given), 1 flown but the --max-rms verdict failed,
-2 bad input, 3 no link, 4 failsafe or crash, 130 interrupted.
+Exit codes (rctfc.errors): 0 flown to the mission's end and every verdict passed, 1 flown but a verdict
+failed, 2 bad input, 3 no link, 4 failsafe or crash, 5 the vehicle left OFFBOARD (not by us), 70 internal
+error, 130 interrupted (SIGINT), 143 / 129 stopped by SIGTERM / SIGHUP. The children stop with fly,
+also when it is killed (rctfc.lifeline).
 """
 
 from __future__ import annotations
@@ -84,7 +86,8 @@ def _start_sim(args, scenario: str, folder: Path, gcs_urls: list[str], env: dict
     for u in gcs_urls:
         cmd += ["--gcs", u]
     log = open(folder / "sim.log", "w")
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True, start_new_session=True, env=env)
+    proc = subprocess.Popen(cmd + ["--exit-with-parent"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log,
+                            text=True, start_new_session=True, env=env)
     line = proc.stdout.readline()
     log.write(line)
     m = re.search(r"controller-connect=(\S+)", line)
@@ -133,8 +136,36 @@ class Progress:
             self._bar.stop()
 
 
+class _Stop:
+    """The first SIGINT, SIGTERM or SIGHUP raises KeyboardInterrupt; later ones are ignored, so that the
+    shutdown (controller leaves the vehicle safe, simulator stops, logs flushed) is never cut short."""
+
+    def __init__(self) -> None:
+        self.signum = signal.SIGINT
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_INTERRUPTED if self.signum == signal.SIGINT else 128 + self.signum
+
+    def install(self) -> None:
+        self.signum, self._fired = signal.SIGINT, False
+        for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(s, self._on_signal)
+
+    def _on_signal(self, signum, frame) -> None:
+        if not self._fired:
+            self._fired = True
+            self.signum = signum
+            raise KeyboardInterrupt
+
+
+_STOP = _Stop()
+
+
 def run(args: argparse.Namespace) -> int:
-    signal.signal(signal.SIGINT, signal.default_int_handler)  # even if a parent left SIGINT ignored
+    """Exit codes: see the module docstring. On its own death (even SIGKILL) the children notice
+    (rctfc.lifeline: their stdin pipe closes) and stop cleanly."""
+    _STOP.install()  # also if a parent left SIGINT ignored
     return fly_flight(args)[0]
 
 
@@ -171,7 +202,7 @@ def fly_flight(args: argparse.Namespace, show_summary: bool = True) -> tuple[int
             link = args.connect
         code = _run_controller(args, link, scenario, folder, plain, mission.name, env)
     except KeyboardInterrupt:
-        code = EXIT_INTERRUPTED
+        code = _STOP.exit_code
     finally:
         sim_report = _stop_sim(sim_proc, folder)
         if dash_stop is not None:
@@ -260,8 +291,8 @@ def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, t
     if args.duration is not None:
         cmd += ["--duration", str(args.duration)]
     log = open(folder / "control.log", "w")
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True, env=env)
+    proc = subprocess.Popen(cmd + ["--exit-with-parent"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True, env=env)
     progress = Progress(plain, title)
     try:
         for line in proc.stdout:
@@ -275,14 +306,15 @@ def _run_controller(args, link: str, scenario: str, folder: Path, plain: bool, t
                     print(line.rstrip(), file=sys.stderr)
         return proc.wait()
     except KeyboardInterrupt:
-        proc.send_signal(signal.SIGINT)  # the controller leaves the vehicle safe and flushes its logs
+        sig = _STOP.signum
+        proc.send_signal(sig)  # the controller leaves the vehicle safe and flushes its logs
         try:
             for line in proc.stdout:
                 log.write(line)
             proc.wait(timeout=15)
         except subprocess.TimeoutExpired:
             proc.kill()
-        return EXIT_INTERRUPTED
+        return _STOP.exit_code
     finally:
         progress.close()
         log.close()

@@ -5,6 +5,10 @@ state machine acts on each mode's kind: external (the rotors follow the offboard
 OFFBOARD, ArduPilot GUIDED), hold (the autopilot's own controller holds position; the mode at boot),
 land (it descends, then disarms), rtl (home at the current altitude, then land).
 
+Entering the external mode needs a live setpoint stream where the personality says so (OffboardRule,
+PX4's "> 2 Hz before the switch"); otherwise COMMAND_ACK DENIED and a STATUSTEXT. A vehicle that
+starts in the air boots armed in its hold mode (boot_in_air).
+
 Offboard setpoints (per-rotor or PX4 group-0 actuator controls, SET_ATTITUDE_TARGET) go through the
 input stages (sim/input_stage.py: the autopilot's inner loops and mixer), evaluated every physics step.
 
@@ -48,6 +52,49 @@ class FailsafeConfig:
     failsafe_timeout_s: float = 0.5  # sim time without a valid command before the failsafe acts
     descent_m_s: float = 0.7  # AUTO.LAND descent speed (down)
     free_air_land_s: float = 5.0  # with no ground: descend this long, then disarm
+
+
+@dataclass(frozen=True)
+class OffboardRule:
+    """PX4's rule for entering OFFBOARD: the vehicle must already receive a setpoint stream ("proof of
+    life") at more than `min_rate_hz` (docs.px4.io, Offboard Mode: "setpoints must be streamed at > 2Hz
+    before entering the mode"; v1.16 enables offboard only after the signal has been received for more
+    than a second). Leaving OFFBOARD when the stream stops is FailsafeConfig.failsafe_timeout_s (PX4's
+    COM_OF_LOSS_T). ArduPilot's GUIDED has no such rule (offboard_rule_for)."""
+
+    min_rate_hz: float = 2.0  # a gap longer than 1 / min_rate_hz restarts the stream
+    min_stream_s: float = 0.5  # the stream must have lasted this long (PX4 v1.16: about 1 s)
+
+
+def offboard_rule_for(personality: Personality) -> OffboardRule | None:
+    """The personality's OffboardRule (its own `offboard_rule` attribute if it has one; PX4: the default)."""
+    return getattr(personality, "offboard_rule", OffboardRule() if personality.name == "px4" else None)
+
+
+class OffboardSignal:
+    """Setpoint arrivals on one clock (the simulator's stream clock: sim time, plus wall time while
+    nothing steps) judged by an OffboardRule (None: always ready). Pure: no clock of its own."""
+
+    def __init__(self, rule: OffboardRule | None) -> None:
+        self.rule = rule
+        self._first_s = math.inf
+        self._last_s = -math.inf
+
+    def setpoint(self, t_s: float) -> None:
+        if self.rule is not None and t_s - self._last_s > 1.0 / self.rule.min_rate_hz:
+            self._first_s = t_s  # a new stream
+        self._last_s = t_s
+
+    def refusal(self, t_s: float) -> str | None:
+        """None if the external mode may be entered at t_s, else why not (a STATUSTEXT, <= 50 characters)."""
+        rule = self.rule
+        if rule is None:
+            return None
+        if t_s - self._last_s > 1.0 / rule.min_rate_hz:
+            return f"Offboard denied: no setpoints (need >{rule.min_rate_hz:g} Hz)"
+        if t_s - self._first_s < rule.min_stream_s:
+            return f"Offboard denied: stream {t_s - self._first_s:.2f}s < {rule.min_stream_s:g}s"
+        return None
 
 
 def check_actuator_command(msg, system_id: int, group0: bool = False) -> str | None:
@@ -118,8 +165,9 @@ class Autopilot:
     """Arming, modes and failsafes of the emulated autopilot."""
 
     def __init__(self, nominal, failsafe: FailsafeConfig, ground_enabled: bool,
-                 personality: Personality = PX4) -> None:
+                 personality: Personality = PX4, offboard_rule: OffboardRule | None = None) -> None:
         self.personality = personality
+        self.offboard_signal = OffboardSignal(offboard_rule or offboard_rule_for(personality))
         self.failsafe = failsafe
         self.ground_enabled = ground_enabled
         self.armed = False
@@ -179,17 +227,30 @@ class Autopilot:
         self.disarm("by command")
         return MAV_RESULT_ACCEPTED
 
+    def boot_in_air(self, pos) -> None:
+        """A vehicle that starts in the air starts armed, held by the autopilot's own controller in the
+        boot (hold) mode: never left to fall while a controller connects."""
+        self.armed = True
+        self.internal.set_hold(pos)
+        self.say(SEVERITY_INFO, f"In the air at boot: armed, {self.mode.name} holds")
+
     def disarm(self, why: str) -> None:
         if self.armed:
             self.armed = False
             self.say(SEVERITY_INFO, f"Disarmed ({why})")
         self.failsafe_active = False
 
-    def set_mode(self, custom_mode: int, t_s: float, pos) -> int:
-        """A mode by its HEARTBEAT custom_mode encoding (the personality's)."""
+    def set_mode(self, custom_mode: int, t_s: float, pos, signal_t_s: float | None = None) -> int:
+        """A mode by its HEARTBEAT custom_mode encoding (the personality's). Entering the external mode
+        needs a live setpoint stream (OffboardSignal; signal_t_s: now on its clock, default t_s)."""
         mode = self.personality.by_custom_mode(custom_mode)
         if mode is None:
             return MAV_RESULT_UNSUPPORTED
+        if mode.kind == EXTERNAL and self.mode.kind != EXTERNAL:
+            why = self.offboard_signal.refusal(t_s if signal_t_s is None else signal_t_s)
+            if why is not None:
+                self.say(SEVERITY_WARNING, why)
+                return MAV_RESULT_DENIED
         self._enter(mode, t_s, pos)
         return MAV_RESULT_ACCEPTED
 

@@ -63,6 +63,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--truth", default=None, metavar="PATH",
                    help="write the TRUE plant state of every control step here (CSV, sim time; rctfc fly uses it "
                         "for true-state tracking errors)")
+    from rctfc.lifeline import add_exit_with_parent
+
+    add_exit_with_parent(p)
 
 
 def check_seed(seed: int | None) -> None:
@@ -181,7 +184,11 @@ def run(args: argparse.Namespace) -> int:
     def stop(signum, frame):
         server.stop_requested = True
 
-    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    if args.exit_with_parent:
+        from rctfc.lifeline import watch_parent
+
+        watch_parent()
     ctrl = server.controller.link
     clock = "lockstep" if args.lockstep else "realtime"
     print(f"rctfc sim: scenario={scenario.name} autopilot={args.autopilot} clock={clock} telemetry={args.telemetry} "
@@ -194,17 +201,20 @@ def run(args: argparse.Namespace) -> int:
         server.close()
         for s, h in old.items():
             signal.signal(s, h)
-        c = rep["counters"]
-        print(f"rctfc sim: stopped at t={rep['sim_time_s']:.3f} s after {c['steps']} steps in "
-              f"{rep['wall_time_s']:.2f} s wall; resends={c['resends']} stale={c['stale_commands']} "
-              f"late={c['late']} rejected={sum(v for k, v in c.items() if k.startswith('rejected'))} "
-              f"failsafes={rep['failsafes']} crash={rep['crash'] or 'no'}", flush=True)
-        drops = {k: v for k, v in rep["link_counters"].items() if k in LinkCounters.DROP_REASONS and v}
-        print(f"rctfc sim: link input dropped: {' '.join(f'{k}={v}' for k, v in drops.items()) or 'none'}",
-              flush=True)
-        if args.report:
+        if args.report:  # first: a print to a reader that has gone must not lose it
             with open(args.report, "w") as f:
                 json.dump(rep, f, indent=2)
+        try:
+            c = rep["counters"]
+            print(f"rctfc sim: stopped at t={rep['sim_time_s']:.3f} s after {c['steps']} steps in "
+                  f"{rep['wall_time_s']:.2f} s wall; resends={c['resends']} stale={c['stale_commands']} "
+                  f"late={c['late']} rejected={sum(v for k, v in c.items() if k.startswith('rejected'))} "
+                  f"failsafes={rep['failsafes']} crash={rep['crash'] or 'no'}", flush=True)
+            drops = {k: v for k, v in rep["link_counters"].items() if k in LinkCounters.DROP_REASONS and v}
+            print(f"rctfc sim: link input dropped: {' '.join(f'{k}={v}' for k, v in drops.items()) or 'none'}",
+                  flush=True)
+        except BrokenPipeError:
+            pass
     return 0
 
 

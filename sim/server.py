@@ -5,10 +5,12 @@ Clocks
   SET_ACTUATOR_CONTROL_TARGET for the state just sent arrives (matched by time stamp, so a duplicated
   or stale command never steps twice). The command computed from the state at t_k is applied over
   [t_k, t_k+1): no extra step of delay. If no command arrives within `resend_s` (wall), the state is
-  sent again (a lost datagram never hangs the loop). Disarmed with no controller, time stays frozen, so
-  identical inputs give bit-identical trajectories. Armed with no valid command for `link_timeout_s`
-  (wall), the simulator falls back to real-time free running, so that the failsafe (counted in sim
-  time) can act; lockstep resumes when commands do.
+  sent again (a lost datagram never hangs the loop). Start-up is part of lockstep: time stays frozen
+  (the state re-sent every `resend_s`) until the first valid command armed in OFFBOARD for the current
+  state, whatever the wall clock does, so identical inputs give bit-identical trajectories from t = 0
+  whatever the link loses. After that start, armed with no valid command for `link_timeout_s` (wall),
+  the simulator falls back to real-time free running, so that the failsafe (counted in sim time) can
+  act; lockstep resumes when commands do.
 - Real time: steps paced by the wall clock times `speed`; the newest valid command is held (zero-order
   hold); a step armed in OFFBOARD whose command is not for the previous state counts as `late`.
 
@@ -157,6 +159,10 @@ class SimServer:
         self._t0_wall = time.monotonic()
         self.truth = TruthLog(options.truth_path) if options.truth_path else None
         self._last_step_wall = self._t0_wall
+        self.started = False  # the first setpoint armed in OFFBOARD has arrived (lockstep time runs from it)
+        self.autopilot.internal.set_dt(self.period_us * 1e-6)
+        if not self.plant.on_ground:
+            self.autopilot.boot_in_air(self.plant.pos)
         self._report_state()
 
     @staticmethod
@@ -382,6 +388,7 @@ class SimServer:
             self.counters["rejected_" + reason] += 1
             return False
         # the state's stamp echoed: time_boot_ms (ms) in SET_ATTITUDE_TARGET, time_usec in #139
+        ap.offboard_signal.setpoint(self.stream_clock_s)  # any valid setpoint is proof of life (OffboardRule)
         for_tick = m.time_boot_ms == self.t_us // 1000 if attitude else self._matches_tick(m.time_usec)
         if self.options.lockstep and not self._free_running_now() and not for_tick:
             self.counters["stale_commands"] += 1
@@ -392,6 +399,10 @@ class SimServer:
             ap.accept_command(m.controls, self.t_s, group0)
         self._last_valid_wall = time.monotonic()
         self._cmd_stamp_ms = self.t_us // 1000 if for_tick else -1
+        if not self.started:  # start-up: time stays frozen until the first setpoint armed in OFFBOARD
+            if not (for_tick and self._expects_commands()):
+                return False
+            self.started = True
         return True
 
     def _expects_commands(self) -> bool:
@@ -401,7 +412,9 @@ class SimServer:
         return ap.armed and ap.in_external_mode and (ap.personality.px4_encoding or ap.setpoint is not None)
 
     def _free_running_now(self) -> bool:
-        return self.autopilot.armed and time.monotonic() - self._last_valid_wall > self.options.link_timeout_s
+        """Lockstep fallback: after the start, armed and without a valid command for link_timeout_s (wall)."""
+        return self.started and self.autopilot.armed and \
+            time.monotonic() - self._last_valid_wall > self.options.link_timeout_s
 
     def _vehicle_clock_ns(self) -> int:
         """TIMESYNC tc1: the vehicle's time since boot, the clock of every time_boot_ms it sends (sim
@@ -434,7 +447,7 @@ class SimServer:
             base, main = as_int(p1, 0, 255), as_int(p2, 0, 255)
             if base is not None and base & 1 and main is not None:
                 custom = ap.personality.custom_mode_from_command(main, as_int(p3, 0, 255) or 0)
-                result = ap.set_mode(custom, self.t_s, p.pos)
+                result = ap.set_mode(custom, self.t_s, p.pos, self.stream_clock_s)
                 self._last_valid_wall = time.monotonic()
             else:
                 result = MAV_RESULT_DENIED
@@ -470,7 +483,7 @@ class SimServer:
         ap = self.autopilot
         before = (ap.armed, ap.custom_mode)
         if m.base_mode & 1:
-            result = ap.set_mode(m.custom_mode, self.t_s, self.plant.pos)
+            result = ap.set_mode(m.custom_mode, self.t_s, self.plant.pos, self.stream_clock_s)
             self._last_valid_wall = time.monotonic()
         else:
             result = MAV_RESULT_DENIED
@@ -524,6 +537,7 @@ class SimServer:
             "cpu_time_s": time.process_time(),
             "cpu_user_s": os.times().user,
             "cpu_sys_s": os.times().system,
+            "started": self.started,
             "armed": self.autopilot.armed,
             "mode": self.autopilot.mode_name,
             "autopilot": self.options.autopilot,
@@ -556,6 +570,8 @@ class SimServer:
         if self.autopilot.armed:
             self.autopilot.disarm("simulator stopping")
         self._flush_statustexts()
+        for out in self.outputs:  # the final state, so that a controller handing over stops waiting
+            out.link.send(telemetry.heartbeat(out.link.mav, self.autopilot))
         for out in self.outputs:
             out.link.close()
 

@@ -161,7 +161,7 @@ def test_fly_realtime_with_speed_factor(tmp_path):
     assert info["clock"] == "realtime"
     sim = info["simulator"]
     assert sim["counters"]["free_run_steps"] == 0 and sim["counters"]["steps"] >= 3000
-    flying_wall_s = sim["wall_time_s"] - 0.5  # less start-up and arming
+    flying_wall_s = sim["wall_time_s"] - 1.1  # less start-up, arming and 0.6 s of setpoints before OFFBOARD
     assert 1.0 < flying_wall_s < 3.0  # 3 s of mission at twice real time: about 1.5 s
     assert info["summary"]["tracking"]["rms_norm_m"] < 0.05
 
@@ -172,4 +172,5 @@ def test_fly_rate_sets_both_the_controller_and_the_simulator(tmp_path):
     info = json.loads((only_folder(tmp_path) / "run.json").read_text())
     assert info["rate_hz"] == 500
     assert 999 <= info["summary"]["control_cycles"] <= 1002  # one cycle per 2 ms state
-    assert info["simulator"]["counters"]["steps"] == info["summary"]["control_cycles"]
+    summary = info["summary"]  # every mission cycle and every hold setpoint of the hand-over stepped once
+    assert info["simulator"]["counters"]["steps"] == summary["control_cycles"] + summary["handover_cycles"]

@@ -47,8 +47,12 @@ def _try_to_command(sim_url: str, key: bytes | None) -> tuple[bool, int]:
         link.send(link.mav.heartbeat_encode(18, 8, 0, 0, 4))
         link.send(link.mav.command_long_encode(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0))
         acked, t_ms = False, -1
-        deadline = time.monotonic() + 1.5
+        start = time.monotonic()
+        deadline, offboard_at = start + 1.5, start + 0.7  # OFFBOARD after 0.7 s of setpoints (PX4's rule)
         while time.monotonic() < deadline:
+            if offboard_at is not None and time.monotonic() > offboard_at:
+                link.send(link.mav.command_long_encode(1, 1, 176, 0, 1, 6, 0, 0, 0, 0, 0))
+                offboard_at = None
             for m in link.recv(0.05):
                 if m.get_type() == "COMMAND_ACK":
                     acked = True

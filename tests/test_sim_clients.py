@@ -72,6 +72,10 @@ def test_mavsdk_hold_is_do_set_mode_auto_loiter(sim_factory):
     sim = sim_factory()
     conn = peer(sim.connect_url)
     assert command_nan(conn, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1.0).result == ML.MAV_RESULT_ACCEPTED
+    end = time.monotonic() + 0.7  # MAVSDK's offboard.start() needs a setpoint first; PX4 needs a stream
+    while time.monotonic() < end:
+        if (m := conn.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=0.05)) is not None:
+            conn.mav.set_actuator_control_target_send(m.time_boot_ms * 1000, 0, 1, 1, [0.0] * 8)
     assert command_nan(conn, ML.MAV_CMD_DO_SET_MODE, 129, 6, 0).result == ML.MAV_RESULT_ACCEPTED  # OFFBOARD
     assert command_nan(conn, ML.MAV_CMD_DO_SET_MODE, 129, 4, 3).result == ML.MAV_RESULT_ACCEPTED  # MAVSDK hold()
     assert px4_mode(heartbeat_where(conn, lambda m: True)) == (4, 3)

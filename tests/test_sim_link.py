@@ -28,7 +28,12 @@ def command(conn, cmd: int, *params: float):
 
 
 def arm_offboard(conn):
+    """Arm, stream setpoints for the (frozen) state as PX4 requires before OFFBOARD, switch to OFFBOARD."""
     assert command(conn, 400, 1).result == 0
+    end = time.monotonic() + 0.6
+    while time.monotonic() < end:
+        if (m := conn.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=0.05)) is not None:
+            actuate(conn, m.time_boot_ms)
     assert command(conn, 176, 1, 6).result == 0
 
 
@@ -76,6 +81,7 @@ def test_lockstep_steps_one_period_per_command_and_never_twice(sim_factory):
     conn = peer(sim.connect_url)
     s0 = next_state(conn)
     assert s0.time_boot_ms == 0
+    arm_offboard(conn)  # time runs from the first setpoint in OFFBOARD
     stamps = []
     t = 0
     for _ in range(50):
@@ -127,7 +133,9 @@ def test_bad_commands_are_rejected_counted_and_never_applied(sim_factory, tmp_pa
 def test_disarmed_rotors_stay_stopped_whatever_arrives(sim_factory):
     sim = sim_factory()
     conn = peer(sim.connect_url)
-    t = 0
+    arm_offboard(conn)
+    t = step(conn, 0, c=0.0)  # the clock has started; disarm on the ground, then command full throttle
+    assert command(conn, 400, 0).result == 0
     for _ in range(200):
         t = step(conn, t, c=1.0)
     act = recv_until(conn, lambda m: m.get_type() == "ACTUATOR_CONTROL_TARGET")
@@ -140,6 +148,7 @@ def test_failsafe_on_ground_disarms_with_statustext(sim_factory):
     sim = sim_factory("--link-timeout", "0.2")
     conn = peer(sim.connect_url)
     arm_offboard(conn)
+    step(conn, 0)  # one setpoint in OFFBOARD starts the clock; then silence
     txt = recv_until(conn, lambda m: m.get_type() == "STATUSTEXT" and "Failsafe" in m.text, timeout_s=5)
     assert "disarming" in txt.text
     hb = recv_until(conn, lambda m: m.get_type() == "HEARTBEAT")
@@ -150,6 +159,7 @@ def test_failsafe_in_the_air_lands(sim_factory):
     sim = sim_factory("--scenario", "paper", "--link-timeout", "0.2")
     conn = peer(sim.connect_url)
     arm_offboard(conn)
+    step(conn, 0)  # one setpoint in OFFBOARD starts the clock; then silence
     txt = recv_until(conn, lambda m: m.get_type() == "STATUSTEXT" and "Failsafe" in m.text, timeout_s=5)
     assert "landing" in txt.text
     hb = recv_until(conn, lambda m: m.get_type() == "HEARTBEAT" and m.base_mode & 128)
@@ -254,6 +264,7 @@ def test_sigint_and_sigterm_stop_cleanly(sim_factory):
 def test_duration_stops_the_simulator(sim_factory):
     sim = sim_factory("--duration", "0.05")
     conn = peer(sim.connect_url)
+    arm_offboard(conn)
     t = 0
     while sim.proc.poll() is None and t < 50:
         actuate(conn, t)
@@ -297,6 +308,7 @@ def test_realtime_holds_late_commands_and_counts_them(sim_factory, tmp_path):
     sim = sim_factory("--realtime", "--report", str(report))
     conn = peer(sim.connect_url)
     arm_offboard(conn)
+    first = next_state(conn)  # steps count as late from here (armed in OFFBOARD)
     start = time.monotonic()
     n = 0
     while time.monotonic() - start < 1.0:  # answer only every 10th state: the rest are held
@@ -309,7 +321,8 @@ def test_realtime_holds_late_commands_and_counts_them(sim_factory, tmp_path):
     rep = json.loads(report.read_text())
     assert climbing.z < -0.05 and climbing.vz < -0.2  # the held command kept lifting the vehicle
     steps = rep["counters"]["steps"]
-    assert 0.8 * steps < rep["counters"]["late"] < steps
+    in_offboard = climbing.time_boot_ms - first.time_boot_ms  # 1 kHz: one step per ms
+    assert 0.8 * in_offboard < rep["counters"]["late"] < steps
     assert rep["sim_time_s"] == pytest.approx(rep["wall_time_s"], rel=0.2)  # paced by the wall clock
 
 
@@ -370,6 +383,7 @@ def test_fuzzed_datagrams_are_counted_and_never_break_lockstep(sim_factory, tmp_
     raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rng = random.Random(7)
     tx = mavutil.mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
+    arm_offboard(conn)  # lockstep time runs from the first setpoint in OFFBOARD
     t = 0
     for k in range(200):
         junk = bytes(rng.randrange(256) for _ in range(rng.randrange(1, 80)))

@@ -96,15 +96,21 @@ def lockstep_trivial_steps_s(steps: int) -> float:
     link = open_link(url, 1, 191)
     try:
         link.send(link.mav.heartbeat_encode(18, 8, 0, 0, 4))
+        link.send(link.mav.command_long_encode(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0))  # arm
         c = (0.4,) * 4 + (0.0,) * 4
         n, t0 = 0, 0.0
+        offboard_at = time.monotonic() + 0.7  # time runs from the first setpoint in OFFBOARD (PX4's stream rule)
         while n < steps:
+            if offboard_at is not None and time.monotonic() > offboard_at:
+                link.send(link.mav.command_long_encode(1, 1, 176, 0, 1, 6, 0, 0, 0, 0, 0))
+                offboard_at = None
             for m in link.recv(1.0, 1e-3):  # spin like the controller process (UdpLink.recv)
                 if m.id == 32:  # LOCAL_POSITION_NED
-                    if n == 0:
-                        t0 = time.perf_counter()
+                    if m.time_boot_ms > 0:  # stepping (start-up excluded)
+                        if n == 0:
+                            t0 = time.perf_counter()
+                        n += 1
                     link.send(link.mav.set_actuator_control_target_encode(m.time_boot_ms * 1000, 0, 1, 1, c))
-                    n += 1
         return (n - 1) / (time.perf_counter() - t0)
     finally:
         link.close()

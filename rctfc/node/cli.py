@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import traceback
 
 from rctfc.cliargs import (
     add_alias,
@@ -14,7 +15,7 @@ from rctfc.cliargs import (
     resolve_mission,
     writable_folder,
 )
-from rctfc.errors import EXIT_INTERRUPTED, InputError, RctfcError
+from rctfc.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, InputError, RctfcError
 from rctfc.link import add_key_arguments, key_from_options
 from rctfc.node.output import FIXED_CLOCK_DEFAULTS, PROFILES, rct_stages
 
@@ -100,6 +101,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="poll for the next state this long before sleeping, us (0: never; default %(default)s)")
     p.add_argument("--progress", action="store_true",
                    help="print machine-readable 'PROGRESS t_s duration_s error_m' lines (used by rctfc fly)")
+    from rctfc.lifeline import add_exit_with_parent
+
+    add_exit_with_parent(p)
     add_controller_arguments(p)
 
 
@@ -217,7 +221,7 @@ def run(args: argparse.Namespace) -> int:
 
         return dry_run(cfg, setup, mission, fixed, args.arm, args.duration)
     return fly_node(cfg, controller, mission.trajectory, max_time_s=args.duration, setup=setup, arm=args.arm,
-                    fixed=fixed)
+                    fixed=fixed, exit_with_parent=args.exit_with_parent)
 
 
 def controller_label(args: argparse.Namespace) -> str:
@@ -226,7 +230,10 @@ def controller_label(args: argparse.Namespace) -> str:
 
 
 def _print_progress(t_s: float, duration_s: float, err_m: float) -> None:
-    print(f"PROGRESS {t_s:.3f} {duration_s:.3f} {err_m:.5f}", flush=True)
+    try:
+        print(f"PROGRESS {t_s:.3f} {duration_s:.3f} {err_m:.5f}", flush=True)
+    except BrokenPipeError:
+        pass  # the reader (rctfc fly) is gone: --exit-with-parent stops us; never lose the flight for it
 
 
 class OutputSetup:
@@ -264,19 +271,27 @@ class OutputSetup:
 
 
 def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet: bool = False,
-             setup: OutputSetup | None = None, arm: bool = True, fixed: dict | None = None) -> int:
-    """Connect, arm, fly, leave safe. Returns the exit code (0 flown, 3 no link, 4 failsafe, 130 interrupted)."""
+             setup: OutputSetup | None = None, arm: bool = True, fixed: dict | None = None,
+             exit_with_parent: bool = False) -> int:
+    """Connect, arm, fly, leave safe. Returns the exit code (rctfc.errors: 0 flown, 3 no link, 4 failsafe
+    or crash, 5 left OFFBOARD, 70 internal error, 130 interrupted, 128 + N on signal N)."""
     from rctfc.node.offboard import OffboardNode
 
     node = OffboardNode(cfg, controller, trajectory, max_time_s)
+    stop_signal: list[int] = []
 
     def on_term(signum, frame):
-        raise KeyboardInterrupt
+        if not stop_signal:  # once: a second signal must not cut the landing short
+            stop_signal.append(signum)
+            raise KeyboardInterrupt
 
-    old = signal.signal(signal.SIGTERM, on_term)
-    # Explicitly: a parent that started us in the background may have left SIGINT ignored.
-    old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
-    code, outcome = 0, "flown"
+    # SIGINT too, explicitly: a parent that started us in the background may have left it ignored.
+    old = {s: signal.signal(s, on_term) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    if exit_with_parent:
+        from rctfc.lifeline import watch_parent
+
+        watch_parent()
+    code, outcome = EXIT_INTERNAL, "internal error"
     loop = None
     try:
         node.connect()
@@ -291,24 +306,38 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
             loop = FixedRateLoop(node, arm=arm, quiet=quiet, **fixed)
             loop.request_streams()
             loop.run()
+        code, outcome = 0, "flown"
     except KeyboardInterrupt:
-        code, outcome = EXIT_INTERRUPTED, "interrupted"
+        sig = stop_signal[0] if stop_signal else signal.SIGINT
+        code = EXIT_INTERRUPTED if sig == signal.SIGINT else 128 + sig
+        outcome = "interrupted" if sig == signal.SIGINT else f"interrupted ({signal.Signals(sig).name})"
     except RctfcError as e:
         code, outcome = e.exit_code, f"error: {e}"
-        print(f"rctfc control: error: {e}", file=sys.stderr)
+        _say(f"rctfc control: error: {e}", sys.stderr)
+    except Exception as e:  # a bug: its own outcome and exit code, the vehicle still left safe
+        code, outcome = EXIT_INTERNAL, f"internal error: {type(e).__name__}: {e}"
+        _say(f"rctfc control: internal error: {traceback.format_exc()}", sys.stderr)
     finally:
-        signal.signal(signal.SIGTERM, old)
-        signal.signal(signal.SIGINT, old_int)
+        stop_signal.append(0)  # signals from now on are ignored: leaving the vehicle safe is not cut short
         if loop is not None:
             node.extra_summary["clock"] = loop.summary()
-        summary = node.finish(outcome)
+        summary = node.finish(outcome, code)
+        for s, h in old.items():
+            signal.signal(s, h)
     if not quiet:
         from rctfc.node.flightlog import format_tracking
 
         tr = summary["tracking"]
         rms, mx = format_tracking(tr)
-        print(f"rctfc control: done ({outcome}); scenario {cfg.run_info.get('scenario_nominal')}; "
-              f"{summary['flown_s']:.2f} s, {summary['control_cycles']} cycles; "
-              f"RMS {rms}; max {mx}; saturation {tr['saturation_s']:.3f} s; failsafes {summary['failsafes']}",
-              flush=True)
+        _say(f"rctfc control: done ({outcome}); scenario {cfg.run_info.get('scenario_nominal')}; "
+             f"{summary['flown_s']:.2f} s, {summary['control_cycles']} cycles; "
+             f"RMS {rms}; max {mx}; saturation {tr['saturation_s']:.3f} s; failsafes {summary['failsafes']}")
     return code
+
+
+def _say(text: str, stream=None) -> None:
+    """print that survives a reader that has gone (rctfc fly killed): the reports are already written."""
+    try:
+        print(text, file=stream or sys.stdout, flush=True)
+    except BrokenPipeError:
+        pass

@@ -1,16 +1,24 @@
 """The offboard controller loop (the I/O edge around a pure control law).
 
 Sequence: open the link, send our HEARTBEAT (component 191, onboard computer) and wait for the
-vehicle's (component 1) with a timeout; arm; switch to OFFBOARD; then for every new state pair
+vehicle's (component 1) with a timeout; wait for its state; arm; stream setpoints for the state it
+sends (the control law with the mission's start reference) for `offboard_stream_s`, as PX4 requires
+before OFFBOARD, and ask for OFFBOARD (retried while DENIED); then for every new state pair
 (ATTITUDE_QUATERNION + LOCAL_POSITION_NED with one `time_boot_ms`) run one control cycle and answer
 with SET_ACTUATOR_CONTROL_TARGET stamped `time_usec = time_boot_ms * 1000`. A re-sent state (same
 stamp, after a lost datagram in lockstep) gets the cached command again: the control law never steps
 twice for one state. The control clock is the telemetry's time stamps, never the wall clock.
 
+The mission clock starts at the state on which OFFBOARD was accepted. Armed state and mode are
+followed from every HEARTBEAT: once a HEARTBEAT has confirmed OFFBOARD, any other mode or a disarm
+ends the mission (ModeLeftError, exit 5; a failsafe STATUSTEXT or a crash, exit 4).
+
 Stale telemetry (no new state for `stale_s` wall seconds) is reported and the last command is held
 (the autopilot holds it too); after `lost_s` the node gives up (exit 3). At the end of the mission,
-on Ctrl-C or on any error, the vehicle is disarmed if it is on the ground, else switched to AUTO.LAND
-(the autopilot lands and disarms), and the logs are flushed.
+on Ctrl-C or on any error, the node hands the vehicle over: it keeps commanding (holding the last
+reference position at rest) and asks for a disarm on the ground, else the land mode, retrying every
+`handover_retry_s`, until the vehicle confirms (COMMAND_ACK accepted and a later HEARTBEAT in the new
+mode or disarmed) or `handover_timeout_s` passes; then the logs are flushed.
 
 Trust: the link serves only the vehicle (its address, its autopilot component 1 and the system id of
 its first autopilot HEARTBEAT); everything else is dropped and counted (rctfc/link.py), so HEARTBEAT
@@ -27,14 +35,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rctfc import __version__
-from rctfc.errors import FlightError, LinkError
+from rctfc.errors import FlightError, LinkError, ModeLeftError
 from rctfc.link import open_link
 from rctfc.node.flightlog import FlightLog, TrackingStats
 from rctfc.node.modes import PX4, decode, modes_for
 from rctfc.node.output import RotorsOutput, profile_code
 from rctfc.node.stateclock import NEW, RESENT, StateClock
 from rctfc.node.vehicle_info import VehicleInfo, observe
-from rctfc.types import VehicleState
+from rctfc.types import RefSample, VehicleState
 
 COMP_ONBOARD_COMPUTER = 191
 MSG_ATTITUDE_QUATERNION = 31
@@ -64,6 +72,10 @@ class NodeConfig:
     spin_s: float = 1e-3  # poll for the next state this long before sleeping (UdpLink.recv)
     signing_key: bytes | None = None  # MAVLink 2 signing (the vehicle must use the same key)
     rate_hz: float | None = None  # the control law's rate: warn if the telemetry period differs
+    offboard_stream_s: float = 0.6  # stream setpoints this long (wall) before asking for OFFBOARD
+    offboard_attempts: int = 8  # OFFBOARD requests while DENIED (each after another offboard_stream_s)
+    handover_timeout_s: float = 5.0  # end: keep commanding at most this long (wall) for the confirmation
+    handover_retry_s: float = 0.25  # end: repeat the mode/disarm command this often until confirmed
 
 
 class OffboardNode:
@@ -100,6 +112,21 @@ class OffboardNode:
         self._period_s = 1.0 / cfg.rate_hz if cfg.rate_hz else math.inf
         self._next_health_s = 0.0
         self._health_mark = (0.0, 0)  # (wall s, cycles) at the last loop-health message
+        self.phase = "connect"  # connect -> stream (setpoints before OFFBOARD) -> mission -> hold (hand-over)
+        self.heartbeats = 0  # from the vehicle
+        self.offboard_confirmed = False  # a HEARTBEAT showed OFFBOARD after the switch was accepted
+        self._hb_at_offboard = 0
+        self.left: str | None = None  # how the vehicle left OFFBOARD (not by us), once confirmed
+        self.acks: dict[int, tuple[int, int]] = {}  # command -> (MAV_RESULT, heartbeats seen when it came)
+        self.handover: str | None = None  # how the end hand-over went
+        self._hold_ref: RefSample | None = None
+        self._stream_cycles = 0
+        self.hold_cycles = 0  # setpoints while handing over at the end
+        self._stream_row = None  # the last control cycle before OFFBOARD (becomes the mission's first)
+        self._att = None
+        self._last_ms = -1
+        self._last_fresh = time.monotonic()
+        self._clock = StateClock(1000.0 / cfg.rate_hz if cfg.rate_hz else 20.0)  # plausible state stamps
 
     # --- connection ------------------------------------------------------------------------------
     def connect(self) -> None:
@@ -127,21 +154,53 @@ class OffboardNode:
         self.link.send(self.link.mav.heartbeat_encode(MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, 0,
                                                       profile_code(self.output.name), 4))  # node/output.py
 
+    def pump(self, timeout_s: float, spin_s: float = 0.0) -> bool:
+        """Receive for up to timeout_s and handle everything (states get their setpoint). True at the mission end."""
+        done = False
+        for m in self.link.recv(timeout_s, spin_s):
+            mid = m.id
+            if mid == MSG_ATTITUDE_QUATERNION:
+                self._att = m
+            elif mid == MSG_LOCAL_POSITION_NED:
+                att = self._att
+                if att is not None and att.time_boot_ms == m.time_boot_ms and self._on_state(att, m):
+                    done = True
+            else:
+                self._on_other(m)
+        return done
+
     def command(self, cmd: int, *params: float, retries: int = 3) -> int:
-        """COMMAND_LONG with retries; returns the MAV_RESULT of the COMMAND_ACK."""
+        """COMMAND_LONG with retries, answering states meanwhile; returns the MAV_RESULT of the COMMAND_ACK."""
         p = list(params) + [0.0] * (7 - len(params))
+        self.acks.pop(cmd, None)
         for confirmation in range(retries):
             self.link.send(self.link.mav.command_long_encode(self.target_system, 1, cmd, confirmation, *p))
             deadline = time.monotonic() + self.cfg.command_timeout_s / retries
             while time.monotonic() < deadline:
-                for m in self.link.recv(0.05):
-                    self._on_other(m)
-                    if m.get_type() == "COMMAND_ACK" and m.command == cmd:
-                        return m.result
+                self.pump(0.02)
+                if cmd in self.acks:
+                    return self.acks[cmd][0]
         raise LinkError(f"no COMMAND_ACK for command {cmd} from system {self.target_system}")
 
+    def _stream_for(self, wall_s: float) -> None:
+        """Answer the vehicle's states with setpoints for wall_s (PX4: a stream must exist before OFFBOARD)."""
+        end = time.monotonic() + wall_s
+        while time.monotonic() < end:
+            self.pump(0.02)
+        if time.monotonic() - self._last_fresh > self.cfg.lost_s:
+            raise LinkError(f"no state from the vehicle for {self.cfg.lost_s:g} s before OFFBOARD")
+
     def arm_and_offboard(self, arm: bool = True) -> None:
-        """Arm (only if `arm`; otherwise wait for the pilot to arm), then ask for the offboard mode."""
+        """Wait for the state; arm (only if `arm`; otherwise wait for the pilot to arm); stream setpoints; switch
+        to the offboard mode (retried while DENIED). The mission clock starts there."""
+        self.phase = "stream"
+        self._last_fresh = time.monotonic()
+        deadline = self._last_fresh + self.cfg.lost_s
+        while self._last_ms < 0:
+            if time.monotonic() > deadline:
+                raise LinkError(f"no state (ATTITUDE_QUATERNION + LOCAL_POSITION_NED) from the vehicle within "
+                                f"{self.cfg.lost_s:g} s")
+            self.pump(0.05)
         if not arm:
             self.wait_armed()
             result = 0
@@ -150,10 +209,31 @@ class OffboardNode:
         if result != 0:
             raise FlightError(f"arming refused (MAV_RESULT {result}); see the vehicle's STATUSTEXT: "
                               + "; ".join(self.events[-2:]))
-        result = self.command(176, 1.0, *self.modes.offboard)
-        if result != 0:
-            raise FlightError(f"{self.modes.offboard_name} mode refused (MAV_RESULT {result})")
+        for _ in range(self.cfg.offboard_attempts):
+            self._stream_for(self.cfg.offboard_stream_s)
+            result = self.command(176, 1.0, *self.modes.offboard)
+            if result == 0:
+                break
+        else:
+            raise FlightError(f"{self.modes.offboard_name} mode refused (MAV_RESULT {result}) after "
+                              f"{self.cfg.offboard_attempts} tries while streaming setpoints: "
+                              + "; ".join(self.events[-2:]))
+        self._start_mission()
+
+    def _start_mission(self) -> None:
+        """OFFBOARD accepted: the mission clock starts at the newest state. In lockstep that is the state the
+        stream answered (time is frozen until then), and its cycle becomes the mission's first; in real time
+        the control law ran on states the autopilot flew, so it starts afresh."""
+        self.phase = "mission"
         self.armed, self.mode = True, self.modes.offboard
+        self._hb_at_offboard = self.heartbeats
+        self.t_start_s = self._last_ms * 1e-3
+        self.t_rel_s = 0.0
+        if self._stream_cycles == 1 and self._stream_row is not None:
+            self._record(*self._stream_row)
+        else:
+            self.controller.reset()
+            self._cached = None  # real time: the next state is new, computed by the reset law
 
     def wait_armed(self) -> None:
         """Wait (Ctrl-C to stop) until the vehicle's HEARTBEAT says armed: rctfc arms only with --arm."""
@@ -164,33 +244,19 @@ class OffboardNode:
             if time.monotonic() >= next_hb:
                 self._heartbeat()
                 next_hb = time.monotonic() + 1.0
-            for m in self.link.recv(0.1):
-                self._on_other(m)
+            self.pump(0.1)  # streaming setpoints meanwhile
 
     # --- the control loop --------------------------------------------------------------------------
     def run(self) -> None:
-        """Fly the trajectory to its end. Raises LinkError / FlightError on loss, failsafe or crash."""
-        link, spin_s = self.link, self.cfg.spin_s
-        self._sp_period_ms = 1000.0 / self.cfg.setpoint_rate_hz
-        self._next_sp_ms = 0.0
-        self._next_progress_s = 0.0
-        self._last_ms = -1
-        self._cached = None
-        self._clock = StateClock(1000.0 / self.cfg.rate_hz if self.cfg.rate_hz else 20.0)
-        att = None
+        """Fly the trajectory to its end. Raises LinkError / FlightError / ModeLeftError on loss, failsafe,
+        crash or the vehicle leaving OFFBOARD."""
+        spin_s = self.cfg.spin_s
         self._last_fresh = time.monotonic()
         next_hb = self._last_fresh + 1.0
         stale_reported = False
         while True:
-            for m in link.recv(0.05, spin_s):
-                mid = m.id
-                if mid == MSG_ATTITUDE_QUATERNION:
-                    att = m
-                elif mid == MSG_LOCAL_POSITION_NED:
-                    if att is not None and att.time_boot_ms == m.time_boot_ms and self._on_state(att, m):
-                        return
-                else:
-                    self._on_other(m)
+            if self.pump(0.05, spin_s):
+                return
             now = time.monotonic()
             if now >= next_hb:
                 self._heartbeat()
@@ -199,8 +265,10 @@ class OffboardNode:
                 raise FlightError(f"vehicle crashed: {self.crash}")
             if self.failsafes:
                 raise FlightError(f"autopilot failsafe at t={self.t_rel_s:.3f} s: {self.events[-1]}")
-            if not self.armed:
-                raise FlightError(f"vehicle disarmed during the mission at t={self.t_rel_s:.3f} s")
+            if self.left is not None:
+                raise ModeLeftError(f"the vehicle left {self.modes.offboard_name} at t={self.t_rel_s:.3f} s "
+                                    f"({self.left}); mission ended, not flown to its end"
+                                    + (f"; last message: {self.events[-1]}" if self.events else ""))
             silent_s = now - self._last_fresh
             if silent_s > self.cfg.stale_s and not stale_reported:
                 stale_reported = True
@@ -231,10 +299,14 @@ class OffboardNode:
         t_s = t_ms * 1e-3
         if self.log is not None:
             self.log.vehicle_time(t_ms)
-        if self.t_start_s is None:
-            self.t_start_s = t_s
+        if self.phase != "mission":
+            return self._off_mission_cycle(att, m, t_ms, t_s)
         t_rel = self.t_rel_s = t_s - self.t_start_s
-        if t_rel > self.duration_s:
+        if t_rel > self.duration_s:  # the end: hold the final reference (no gap in commands) and hand over
+            end = self.trajectory.sample(self.duration_s)
+            self._hold_ref = RefSample(end.pos, yaw=end.yaw)
+            self.phase = "hold"
+            self._off_mission_cycle(att, m, t_ms, t_s)
             return True
         state = VehicleState(t_s, (m.x, m.y, m.z), (m.vx, m.vy, m.vz), (att.q1, att.q2, att.q3, att.q4),
                              (att.rollspeed, att.pitchspeed, att.yawspeed))
@@ -248,11 +320,10 @@ class OffboardNode:
         ref = self.trajectory.sample(t_rel)
         output = self.output
         out = output.update(state, ref)
-        c = out.rotor_cmd
         mav = self.link.mav
         self._cached = output.encode(mav, self.target_system, t_ms)
         rp = ref.pos
-        pos, vel = state.pos_ned_m, state.vel_ned_m_s
+        pos = state.pos_ned_m
         err = (pos[0] - rp[0], pos[1] - rp[1], pos[2] - rp[2])
         if t_ms >= self._next_sp_ms:  # the reference for ground stations, at setpoint_rate_hz
             self._next_sp_ms = t_ms + self._sp_period_ms
@@ -265,13 +336,40 @@ class OffboardNode:
                 self.cfg.progress(t_rel, self.duration_s, math.sqrt(err[0] ** 2 + err[1] ** 2 + err[2] ** 2))
         else:
             self.link.send(self._cached)
-        self.cycles += 1
         self.slow_cycles += time.perf_counter() - t0 > self._period_s
+        self._record(t_rel, ref, state, out, err)
+        return out
+
+    def _record(self, t_rel: float, ref: RefSample, state: VehicleState, out, err) -> None:
+        """One mission cycle into the statistics and the CSV."""
+        self.cycles += 1
         self.stats.add(t_rel, err, out.saturated, out.rotor_cmd)
         if self.log is not None:
-            self.log.row((t_rel, *rp, *ref.vel, *pos, *vel, *state.quat,
-                          *state.omega_frd_rad_s, *out.quat_ref, *err, out.thrust_n, *c, int(out.saturated)))
-        return out
+            self.log.row((t_rel, *ref.pos, *ref.vel, *state.pos_ned_m, *state.vel_ned_m_s, *state.quat,
+                          *state.omega_frd_rad_s, *out.quat_ref, *err, out.thrust_n, *out.rotor_cmd,
+                          int(out.saturated)))
+
+    def _off_mission_cycle(self, att, m, t_ms: int, t_s: float) -> bool:
+        """A setpoint outside the mission: before OFFBOARD (the mission's start reference; PX4 needs the stream)
+        or during the hand-over (the hold reference). Not in the statistics."""
+        if self.phase == "stream":
+            ref = self.trajectory.sample(0.0)
+        elif self.phase == "hold":
+            ref = self._hold_ref
+        else:
+            return False  # not streaming (yet)
+        state = VehicleState(t_s, (m.x, m.y, m.z), (m.vx, m.vy, m.vz), (att.q1, att.q2, att.q3, att.q4),
+                             (att.rollspeed, att.pitchspeed, att.yawspeed))
+        out = self.output.update(state, ref)
+        self._cached = self.output.encode(self.link.mav, self.target_system, t_ms)
+        self.link.send(self._cached)
+        if self.phase == "hold":
+            self.hold_cycles += 1
+        else:
+            self._stream_cycles += 1
+            rp = ref.pos
+            self._stream_row = (0.0, ref, state, out, (m.x - rp[0], m.y - rp[1], m.z - rp[2]))
+        return False
 
     def _ground_station(self, mav, t_ms: int, t_rel: float, out) -> list:  # noqa: ANN001
         """What ground stations see of the controller, beside the reference: ATTITUDE_TARGET (q^r; thrust as
@@ -304,7 +402,9 @@ class OffboardNode:
             return  # (the link admits only the vehicle; a second guard for vehicle events)
         mtype = m.get_type()
         observe(self.info, m)
-        if mtype == "HEARTBEAT":
+        if mtype == "COMMAND_ACK":
+            self.acks[m.command] = (m.result, self.heartbeats)
+        elif mtype == "HEARTBEAT":
             self._on_heartbeat(m)
         elif mtype == "STATUSTEXT":
             text = m.text
@@ -317,27 +417,77 @@ class OffboardNode:
             self.landed = m.landed_state == 1
 
     def _on_heartbeat(self, m) -> None:
+        """Armed state and mode from every HEARTBEAT. In the mission, once OFFBOARD has been confirmed by one
+        (or two have come since the switch, so none is from before it), any other mode or a disarm is noted."""
+        self.heartbeats += 1
         self.armed = bool(m.base_mode & 128)
         self.mode = decode(self.modes, m.custom_mode)
+        if self.phase != "mission":
+            return
+        if self.armed and self.mode == self.modes.offboard:
+            self.offboard_confirmed = True
+        elif self.left is None and (self.offboard_confirmed or self.heartbeats - self._hb_at_offboard >= 2):
+            self.left = "disarmed" if not self.armed else f"now in mode {self.mode[0]}.{self.mode[1]}"
 
     # --- ending ------------------------------------------------------------------------------------------
-    def finish(self, outcome: str) -> dict:
-        """Leave the vehicle safe (disarm on the ground, else AUTO.LAND), flush logs, return the summary."""
+    def finish(self, outcome: str, exit_code: int | None = None) -> dict:
+        """Hand the vehicle over (_hand_over), flush logs, return the summary. outcome is "flown" only when the
+        mission ran to its end (rctfc.node.cli.fly_node)."""
         self.outcome = outcome
+        self.exit_code = exit_code
         if self.link is not None and self.armed:
             try:
-                if self.landed:
-                    self.command(400, 0.0)
-                else:
-                    self.command(176, 1.0, *self.modes.land)
-            except LinkError:
-                self.events.append("could not reach the vehicle while leaving it safe")
+                self._hand_over()
+            except OSError as e:
+                self.handover = f"link error while handing over: {e}"
+            self.events.append(f"hand-over: {self.handover}")
         summary = self.summary()
         if self.log is not None:
             self.log.close({**self.cfg.run_info, "rctfc_version": __version__, "summary": summary})
         if self.link is not None:
             self.link.close()
         return summary
+
+    def _hand_over(self) -> None:
+        """Keep commanding (the last reference position, at rest) while asking for a disarm on the ground, else
+        the land mode, every handover_retry_s, until a COMMAND_ACK accepts it and a later HEARTBEAT shows the
+        vehicle in that mode or disarmed; a disarmed HEARTBEAT ends it at any time."""
+        if self.phase == "mission":
+            self._hold_ref = RefSample(self.trajectory.sample(min(self.t_rel_s, self.duration_s)).pos)
+        elif self.phase == "stream" and self._stream_row is not None:
+            self._hold_ref = RefSample(self._stream_row[2].pos_ned_m)
+        self.phase = "hold" if self._hold_ref is not None else "ending"
+        land = self.modes.land
+        cmd, params = (400, (0.0,)) if self.landed else (176, (1.0, *land))
+        self.acks.pop(cmd, None)
+        start = time.monotonic()
+        next_send, sends, last_rx = start, 0, start
+        while True:
+            now = time.monotonic()
+            if not self.armed:
+                self.handover = f"vehicle disarmed ({now - start:.2f} s, {sends} requests)"
+                return
+            ack = self.acks.get(cmd)
+            if ack is not None and ack[0] == 0 and self.heartbeats > ack[1] and (cmd == 400 or self.mode == land):
+                self.handover = f"confirmed in mode {land[0]}.{land[1]} ({now - start:.2f} s, {sends} requests)"
+                return
+            if ack is not None and ack[0] != 0 and cmd == 400:  # disarm refused (in the air after all): land
+                cmd, params = 176, (1.0, *land)
+                self.acks.pop(cmd, None)
+                next_send = now
+            if now - start > self.cfg.handover_timeout_s or now - last_rx > 1.0:
+                self.handover = (f"not confirmed after {now - start:.2f} s and {sends} requests"
+                                 + (" (vehicle silent)" if now - last_rx > 1.0 else ""))
+                return
+            if now >= next_send:
+                p = list(params) + [0.0] * (7 - len(params))
+                self.link.send(self.link.mav.command_long_encode(self.target_system, 1, cmd, sends % 256, *p))
+                sends += 1
+                next_send = now + self.cfg.handover_retry_s
+            seen = (self.heartbeats, len(self.acks), self._last_ms)
+            self.pump(0.02)
+            if (self.heartbeats, len(self.acks), self._last_ms) != seen:
+                last_rx = time.monotonic()
 
     def summary(self) -> dict:
         return {
@@ -347,9 +497,13 @@ class OffboardNode:
             "control_cycles": self.cycles,
             "slow_cycles": self.slow_cycles,
             "resent_states_answered": self.resent,
+            "handover_cycles": self.hold_cycles,
             "tracking": self.stats.summary(),
             "failsafes": self.failsafes,
             "crash": self.crash,
+            "exit_code": getattr(self, "exit_code", None),
+            "left_offboard": self.left,
+            "handover": self.handover,
             "events": self.events[-20:],
             **self.extra_summary,
             "link_counters": self.link.counters.as_dict() if self.link is not None else None,
