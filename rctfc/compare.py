@@ -20,6 +20,7 @@ import numpy as np
 
 from rctfc.cliargs import add_mission_argument, resolve_mission
 from rctfc.errors import InputError
+from rctfc.verdict import STUDY_MAX_ERROR_M, STUDY_MAX_RMS_M, run_failed
 
 DEFAULT_MISSION = "mission/paper_sine.yaml"
 
@@ -62,6 +63,7 @@ def flight_metrics(folder: Path, t_from_s: float) -> dict:
         out[f"rms_{axis}_m"] = float(np.sqrt(np.mean(e * e)))
         out[f"max_{axis}_m"] = float(np.max(np.abs(e)))
     out["rms_norm_m"] = math.sqrt(sum(out[f"rms_{a}_m"] ** 2 for a in "xyz"))
+    out["max_norm_m"] = float(np.max(np.sqrt(sum(col[f"err_{a}_m"][w] ** 2 for a in "xyz"))))
     q = np.stack([col[k][w] for k in ("qw", "qx", "qy", "qz")], axis=1)
     qr = np.stack([col[k][w] for k in ("qr_w", "qr_x", "qr_y", "qr_z")], axis=1)
     ang = np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(q * qr, axis=1)), 0.0, 1.0)))
@@ -87,14 +89,17 @@ def markdown_table(results: list[dict], t_from_s: float) -> str:
         if m is None:
             lines.append(f"| {r['label']} | failed: {r['outcome']} |" + " |" * 6)
             continue
+        label = r["label"] + (f" (failed: {r['failed']})" if r.get("failed") else "")
         lines.append(
-            f"| {r['label']} | {m['rms_x_m']:.4f} / {m['rms_y_m']:.4f} / {m['rms_z_m']:.4f} | {m['rms_norm_m']:.4f} "
+            f"| {label} | {m['rms_x_m']:.4f} / {m['rms_y_m']:.4f} / {m['rms_z_m']:.4f} | {m['rms_norm_m']:.4f} "
             f"| {m['max_x_m']:.4f} / {m['max_y_m']:.4f} / {m['max_z_m']:.4f} | {m['saturated_pct']:.1f} "
             f"| {m['cmd_step_rms']:.5f} | {m['att_err_rms_deg']:.3f} | {m['peak_rotor_cmd']:.3f} |")
     lines.append("")
     lines.append(f"Errors, saturated cycles (a rotor at a limit or an input reduced to fit) and chatter (RMS change "
                  f"of the rotor commands c_i from one control cycle to the next) over t >= {t_from_s:g} s, "
-                 "from the flight logs (the errors are the controller's, against the reported state).")
+                 "from the flight logs (the errors are the controller's, against the reported state). A flight fails "
+                 f"(rctfc.verdict.run_failed) if it crashed, went non-finite, its RMS error norm exceeds "
+                 f"{STUDY_MAX_RMS_M:g} m or its max error norm {STUDY_MAX_ERROR_M:g} m.")
     return "\n".join(lines) + "\n"
 
 
@@ -114,11 +119,14 @@ def run(args: argparse.Namespace) -> int:
         code, folder = fly_flight(fargs, show_summary=False)
         info = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}
         outcome = (info.get("summary") or {}).get("outcome", f"exit {code}")
-        metrics = flight_metrics(folder, args.metrics_from) if code in (0, 4) and (folder / "flight.csv").exists() \
-            else None
+        metrics = flight_metrics(folder, args.metrics_from) if code in (0, 1, 4) and \
+            (folder / "flight.csv").exists() else None
+        crashed = bool((info.get("simulator") or {}).get("crash"))
+        failed = (run_failed(crashed, metrics["rms_norm_m"], metrics["max_norm_m"])
+                  or ("failsafe" if code == 4 else None)) if metrics else outcome
         results.append({"label": label, "controller": controller, "rct": not no_rct, "options": list(sets),
-                        "exit_code": code,
-                        "outcome": outcome, "log": str(folder), "metrics": metrics})
+                        "exit_code": code, "outcome": outcome, "failed": failed, "log": str(folder),
+                        "metrics": metrics})
         worst = max(worst, code)
         if metrics:
             print(f"  {label:8s} RMS x/y/z {metrics['rms_x_m']:.4f}/{metrics['rms_y_m']:.4f}/"

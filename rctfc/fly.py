@@ -59,6 +59,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=None, help="simulator random seed (gusts, sensor noise)")
     p.add_argument("--max-rms", type=float, default=None, metavar="M",
                    help="verdict: fail (exit 1) if the RMS position error norm exceeds M metres")
+    p.add_argument("--max-error", type=float, default=None, metavar="M",
+                   help="divergence verdict: fail (exit 1) if the position error norm ever exceeds M metres in the "
+                        "metrics window (default: the mission's max_error_m, else 2 m)")
+    p.add_argument("--max-late", type=float, default=None, metavar="F",
+                   help="verdict (real time): fail (exit 1) if more than the fraction F (0..1) of the steps in "
+                        "OFFBOARD had no command for their own state")
     p.add_argument("--no-color", action="store_true", help="plain progress lines (also NO_COLOR or no TTY)")
     p.add_argument("--dash", action="store_true", help="show the live telemetry dashboard during the flight")
     p.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4",
@@ -228,6 +234,9 @@ def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
         if args.clock is None:
             args.clock = "fixed"  # asynchronous streams: the controller's own fixed-rate clock
     check_positive(args.max_rms, "--max-rms", "m", allow_zero=True)
+    check_positive(args.max_error, "--max-error", "m")
+    if args.max_late is not None and not 0.0 <= args.max_late <= 1.0:
+        raise InputError(f"--max-late: {args.max_late:g} is not a fraction (allowed: 0 .. 1)")
     check_seed(args.seed)
     if args.connect is not None:
         check_link_url(args.connect, "--connect")
@@ -349,19 +358,31 @@ def _finish(args, folder: Path, code: int, scenario: str, sim_report: dict | Non
             code = 4
         if summary is not None and sim_report.get("failsafes") and code == 0:
             code = 4
-    verdict = None
-    if summary is not None and args.max_rms is not None:
-        rms_norm = summary["tracking"]["rms_norm_m"]
-        verdict = "pass" if rms_norm is not None and rms_norm <= args.max_rms else "fail"
+    verdict, verdicts, warnings = None, [], []
+    if summary is not None:
+        from rctfc.node.health import warnings as link_warnings
+        from rctfc.verdict import DEFAULT_MAX_ERROR_M, flight_verdicts
+
+        counters = (sim_report or {}).get("counters", {})
+        late = counters["late"] / counters["offboard_steps"] if counters.get("offboard_steps") else None
+        max_error = args.max_error or info.get("max_error_m") or DEFAULT_MAX_ERROR_M
+        verdicts = flight_verdicts(summary["tracking"], max_error_m=max_error, max_rms_m=args.max_rms,
+                                   late_fraction=late, max_late=args.max_late)
+        verdict = "pass" if all(v["passed"] for v in verdicts) else "fail"
         if verdict == "fail" and code == 0:
             code = EXIT_VERDICT_FAILED
+        summary["late_fraction"] = late
+        warnings = link_warnings(summary.get("link") or {}, late, args.realtime)
+        for w in warnings:
+            print(f"rctfc fly: warning: {w}", file=sys.stderr, flush=True)
     if summary is not None:
         _add_true_tracking(args, folder, summary)
     info.update({
         "scenario": scenario, "connect": args.connect, "clock": "realtime" if args.realtime else "lockstep",
         "seed": sim_report.get("seed", args.seed) if sim_report else args.seed,
         "seed_note": "used by the simulator" if sim_report else "unknown: not our simulator (--connect)",
-        "simulator": sim_report, "exit_code": code, "verdict": verdict, "max_rms_m": args.max_rms,
+        "simulator": sim_report, "exit_code": code, "verdict": verdict, "verdicts": verdicts, "warnings": warnings,
+        "max_rms_m": args.max_rms,
         "git": git_commit(),
         "versions": {"rctfc": __version__, "python": sys.version.split()[0], **_dep_versions()},
     })
@@ -449,8 +470,18 @@ def _print_summary(folder: Path, info: dict, code: int) -> None:
         print(f"  simulator    {sim['sim_time_s']:.2f} s sim in {sim['wall_time_s']:.2f} s wall; "
               f"resends {sim['counters']['resends']}, rejected "
               f"{sum(v for k, v in sim['counters'].items() if k.startswith('rejected'))}")
-    if info.get("verdict"):
-        print(f"  verdict      {info['verdict']} (RMS norm {tr['rms_norm_m'] or float('nan'):.4f} m, "
-              f"limit {info['max_rms_m']:g} m)")
+    link = summary.get("link") or {}
+    rtt, age = link.get("rtt_s"), link.get("telemetry_age_s")
+    late = summary.get("late_fraction")
+    if rtt or late is not None:
+        print("  link         " + "; ".join(x for x in (
+            f"round trip median {rtt['median'] * 1e3:.2f} ms, p95 {rtt['p95'] * 1e3:.2f} ms" if rtt else "",
+            f"telemetry age p95 {age['p95'] * 1e3:.2f} ms" if age and info.get("clock") == "realtime" else "",
+            f"late steps {late * 100:.1f} %" if late is not None else "") if x))
+    for v in info.get("verdicts") or []:
+        value = "none" if v["value"] is None else f"{v['value']:.4g}"
+        print(f"  verdict      {'pass' if v['passed'] else 'FAIL'}: {v['name']} {value} (limit {v['limit']:g})")
+    for w in info.get("warnings") or []:
+        print(f"  warning      {w}")
 
 

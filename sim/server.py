@@ -131,7 +131,7 @@ class SimServer:
         self.stream_clock_s = 0.0
         self.applied: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
         self.counters: dict[str, int] = {
-            "steps": 0, "resends": 0, "stale_commands": 0, "late": 0, "free_run_steps": 0,
+            "steps": 0, "resends": 0, "stale_commands": 0, "late": 0, "offboard_steps": 0, "free_run_steps": 0,
             "rejected_target": 0, "rejected_group": 0, "rejected_range": 0, "rejected_non_finite": 0,
             "rejected_unsupported": 0,
             "forwarded": 0,
@@ -212,8 +212,10 @@ class SimServer:
                 self._wait_until(wall_next)
                 # late: a step without the command for the state just sent (paired telemetry only: with
                 # realistic telemetry setpoints come on the controller's own clock, not per state)
-                if not self.realistic and self._cmd_stamp_ms != self.t_us // 1000 and self._expects_commands():
-                    self.counters["late"] += 1
+                if not self.realistic and self._expects_commands():
+                    self.counters["offboard_steps"] += 1  # the denominator of the late fraction (rctfc fly)
+                    if self._cmd_stamp_ms != self.t_us // 1000:
+                        self.counters["late"] += 1
                 if self.options.lockstep:
                     self.counters["free_run_steps"] += 1
                 self._advance()

@@ -24,8 +24,8 @@ def free_port() -> int:
 
 
 def control(sim, tmp_path, *args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--link", sim.connect_url, "--mission",
-                             "mission/hover.yaml", "--log", str(tmp_path / "log"), "--progress", *args],
+    return subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
+                             "mission/hover.yaml", "--log-folder", str(tmp_path / "log"), "--progress", *args],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

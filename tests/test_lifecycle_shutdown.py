@@ -44,7 +44,7 @@ def alive(pid: int) -> bool:
 def start_fly(tmp_path: Path) -> tuple[subprocess.Popen, set[int]]:
     """A real-time flight long enough to be killed in the middle; returns fly and its two children."""
     fly = subprocess.Popen([sys.executable, "-m", "rctfc", "fly", "mission/hover.yaml", "--realtime",
-                            "--log", str(tmp_path)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            "--log-dir", str(tmp_path)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                            text=True, env=ENV)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:  # wait until the controller reports progress past t = 1 s

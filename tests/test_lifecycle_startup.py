@@ -78,8 +78,8 @@ def fly_paper(sim_factory, tmp_path, drop: str, *sim_args: str) -> tuple[str, di
     report = tmp_path / f"sim-{drop}.json"
     sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report), *sim_args)
     log = tmp_path / f"log-{drop}"
-    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--link", sim.connect_url, "--mission",
-                        "mission/paper_sine.yaml", "--duration", "0.6", "--log", str(log)],
+    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
+                        "mission/paper_sine.yaml", "--duration", "0.6", "--log-folder", str(log)],
                        cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     sim.stop()

@@ -18,7 +18,8 @@ from rctfc.mission.source import Problems, Reader, Val, from_python, parse_yaml
 from rctfc.mission.trajectory import Peak, Stats, Trajectory, merge, shifted, stats, tilt_rad
 
 SCHEMA_VERSION = 1
-TOP_KEYS = ["version", "name", "description", "frame", "units", "start", "scenario", "metrics_from_s", "limits",
+TOP_KEYS = ["version", "name", "description", "frame", "units", "start", "scenario", "metrics_from_s", "max_error_m",
+            "limits",
             "origin", "segments"]
 UNITS = {"length": "m", "time": "s", "angle": "deg"}
 GROUND_TOL_M = 1e-6
@@ -45,6 +46,7 @@ class Mission:
     limits: Limits = field(default_factory=Limits)
     origin: dict[str, float] | None = None  # geodetic origin of the local frame (lat_deg, lon_deg, alt_amsl_m)
     metrics_from_s: float = 0.0  # tracking metrics (RMS, max error) are taken from this mission time on
+    max_error_m: float | None = None  # divergence verdict of rctfc fly (None: rctfc.verdict.DEFAULT_MAX_ERROR_M)
 
     @property
     def duration_s(self) -> float:
@@ -190,6 +192,7 @@ def build_mission(root: Val, path: str, problems: Problems, check_limits: bool =
     start = r.choice("start", ["ground", "air"], default="ground")
     scenario = r.text("scenario", default=None)
     metrics_from = r.number("metrics_from_s", default=0.0, lo=0.0, unit="s")
+    max_error = r.number("max_error_m", default=None, lo=0.0, lo_open=True, unit="m")
     limits = _limits(r, problems)
     origin = _origin(r, problems)
 
@@ -241,7 +244,8 @@ def build_mission(root: Val, path: str, problems: Problems, check_limits: bool =
     if problems.items:
         return None
     return Mission(name=name, source=Path(path), segments=segments, trajectory=traj, description=description,
-                   start=start, scenario=scenario, limits=limits, origin=origin, metrics_from_s=metrics_from or 0.0)
+                   start=start, scenario=scenario, limits=limits, origin=origin, metrics_from_s=metrics_from or 0.0,
+                   max_error_m=max_error)
 
 
 def _assert_joins(traj: Trajectory) -> None:

@@ -155,6 +155,7 @@ def build(args: argparse.Namespace):
         "mission": str(mission.source), "mission_name": mission.name, "scenario_nominal": scenario.name,
         "controller": args.controller, "controller_options": {k: str(v) for k, v in options.items()},
         "rate_hz": rate, "metrics_from_s": metrics_from, "output": args.output, "control_clock": clock,
+        "max_error_m": mission.max_error_m,
     }
     return mission, scenario, controller, metrics_from, info
 

@@ -43,6 +43,7 @@ class TrackingStats:
         self.n = 0
         self.sum_sq = [0.0, 0.0, 0.0]
         self.max_abs = [0.0, 0.0, 0.0]
+        self.max_norm_sq = 0.0  # largest |e|^2 (m^2)
         self.ticks = 0
         self.saturated_ticks = 0
         self.dt_s = 0.0
@@ -69,16 +70,20 @@ class TrackingStats:
                 self._step_sq += sum((a - b) * (a - b) for a, b in zip(cmd, p, strict=True))
                 self._steps += len(cmd)
             self._cmd_prev = tuple(cmd)
+        norm_sq = 0.0
         for i in range(3):
             e = err[i]
             self.sum_sq[i] += e * e
+            norm_sq += e * e
             if abs(e) > self.max_abs[i]:
                 self.max_abs[i] = abs(e)
+        if norm_sq > self.max_norm_sq or math.isnan(norm_sq):  # a NaN error makes (and keeps) the peak NaN
+            self.max_norm_sq = norm_sq
 
     def summary(self) -> dict:
         if self.n == 0:  # nothing in the metrics window (a flight shorter than metrics_from_s)
             return {"metrics_from_s": self.t_from_s, "samples": 0, "rms_m": None, "max_m": None,
-                    "rms_norm_m": None, "saturation_s": self.saturated_ticks * self.dt_s,
+                    "rms_norm_m": None, "max_norm_m": None, "saturation_s": self.saturated_ticks * self.dt_s,
                     "saturated_pct": None, "cmd_step_rms": None}
         rms = [math.sqrt(s / self.n) for s in self.sum_sq]
         return {
@@ -87,6 +92,7 @@ class TrackingStats:
             "rms_m": dict(zip("xyz", rms, strict=True)),
             "max_m": dict(zip("xyz", self.max_abs, strict=True)),
             "rms_norm_m": math.sqrt(sum(r * r for r in rms)),
+            "max_norm_m": math.sqrt(self.max_norm_sq),
             "saturation_s": self.saturated_ticks * self.dt_s,
             "saturated_pct": 100.0 * self.window_saturated / self.n,  # of the cycles in the metrics window
             "cmd_step_rms": math.sqrt(self._step_sq / self._steps) if self._steps else None,  # chatter

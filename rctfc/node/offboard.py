@@ -38,6 +38,7 @@ from rctfc import __version__
 from rctfc.errors import FlightError, LinkError, ModeLeftError
 from rctfc.link import open_link
 from rctfc.node.flightlog import FlightLog, TrackingStats
+from rctfc.node.health import LinkHealth
 from rctfc.node.modes import PX4, decode, modes_for
 from rctfc.node.output import RotorsOutput, profile_code
 from rctfc.node.stateclock import NEW, RESENT, StateClock
@@ -53,6 +54,7 @@ PX4_MAIN_OFFBOARD = 6
 PX4_AUTO_LAND = (4, 6)
 FRAME_LOCAL_NED = 1
 PROGRESS_PERIOD_S = 0.2  # mission time between progress callbacks
+TIMESYNC_PERIOD_S = 0.2  # wall: round-trip samples for the link health (node/health.py)
 HEALTH_RATE_HZ = 5.0  # mission and loop-health NAMED_VALUE_FLOATs for ground stations, mission time
 ATTITUDE_TARGET_RATES_IGNORED = 0b111  # ATTITUDE_TARGET_TYPEMASK: body roll, pitch and yaw rates not given
 
@@ -127,6 +129,8 @@ class OffboardNode:
         self._last_ms = -1
         self._last_fresh = time.monotonic()
         self._clock = StateClock(1000.0 / cfg.rate_hz if cfg.rate_hz else 20.0)  # plausible state stamps
+        self.health = LinkHealth()  # round trip, telemetry age, state period (node/health.py)
+        self._period_checked = False
 
     # --- connection ------------------------------------------------------------------------------
     def connect(self) -> None:
@@ -253,6 +257,7 @@ class OffboardNode:
         spin_s = self.cfg.spin_s
         self._last_fresh = time.monotonic()
         next_hb = self._last_fresh + 1.0
+        next_ts = self._last_fresh
         stale_reported = False
         while True:
             if self.pump(0.05, spin_s):
@@ -261,6 +266,9 @@ class OffboardNode:
             if now >= next_hb:
                 self._heartbeat()
                 next_hb = now + 1.0
+            if now >= next_ts:  # TIMESYNC: round-trip time and the vehicle clock (telemetry age)
+                self.link.send(self.link.mav.timesync_encode(0, self.health.timesync_request(time.monotonic_ns())))
+                next_ts = now + TIMESYNC_PERIOD_S
             if self.crash:
                 raise FlightError(f"vehicle crashed: {self.crash}")
             if self.failsafes:
@@ -292,8 +300,8 @@ class OffboardNode:
                 self.events.append(f"implausible state time stamp {t_ms} ms ({verdict}) after {self._last_ms} ms: "
                                    "refused")
             return False
-        if self.cycles == 1 and self.cfg.rate_hz:
-            self._check_period(t_ms - self._last_ms)
+        if self.phase == "mission" and self._last_ms >= 0:
+            self._watch_link(t_ms)
         self._last_ms = t_ms
         self._last_fresh = time.monotonic()
         t_s = t_ms * 1e-3
@@ -384,16 +392,30 @@ class OffboardNode:
             wall, cycles = self._health_mark
             rate = (self.cycles - cycles) / (now - wall) if now > wall and cycles else 0.0
             self._health_mark = (now, self.cycles)
+            health = [(n, xs[-1] * 1e3) for n, xs in (("rtt_ms", self.health.rtt_s), ("tm_age_ms", self.health.age_s))
+                      if xs]  # the link's newest round trip and telemetry age (node/health.py), for rctfc dash
             for name, value in (("mis_t", t_rel), ("mis_dur", self.duration_s), ("met_from", self.cfg.metrics_from_s),
-                                ("loop_hz", rate), ("slow_cyc", float(self.slow_cycles))):
+                                ("loop_hz", rate), ("slow_cyc", float(self.slow_cycles)), *health):
                 msgs.append(mav.named_value_float_encode(t_ms, name.encode(), value))
         return msgs
 
-    def _check_period(self, period_ms: int) -> None:
+    def _watch_link(self, t_ms: int) -> None:
+        """Link health per mission state (node/health.py): the state interval, every 10th state's age."""
+        health = self.health
+        health.on_period(t_ms - self._last_ms)
+        if self.cycles % 10 == 0:
+            health.on_state(t_ms * 1e-3, time.monotonic())
+        if not self._period_checked and self.cfg.rate_hz and (period := health.period_ms()) is not None:
+            self._period_checked = True
+            self._check_period(period)
+
+    def _check_period(self, period_ms: float) -> None:
+        """Warn when the telemetry period (a robust estimate over many states) differs from the control rate."""
         expected_ms = 1000.0 / self.cfg.rate_hz
         if abs(period_ms - expected_ms) > 0.5:
-            text = (f"telemetry period {period_ms} ms differs from the control rate {self.cfg.rate_hz:g} Hz "
-                    f"({expected_ms:g} ms): the control law is discretised for its rate")
+            text = (f"telemetry period {period_ms:g} ms differs from the control rate {self.cfg.rate_hz:g} Hz "
+                    f"({expected_ms:g} ms; median of {len(self.health.periods_ms)} state intervals): the control "
+                    "law is discretised for its rate")
             self.events.append(text)
             print(f"rctfc control: warning: {text}", file=sys.stderr, flush=True)
 
@@ -404,6 +426,8 @@ class OffboardNode:
         observe(self.info, m)
         if mtype == "COMMAND_ACK":
             self.acks[m.command] = (m.result, self.heartbeats)
+        elif mtype == "TIMESYNC":
+            self.health.on_timesync(m.tc1, m.ts1, time.monotonic_ns())
         elif mtype == "HEARTBEAT":
             self._on_heartbeat(m)
         elif mtype == "STATUSTEXT":
@@ -504,6 +528,7 @@ class OffboardNode:
             "exit_code": getattr(self, "exit_code", None),
             "left_offboard": self.left,
             "handover": self.handover,
+            "link": self.health.summary(),
             "events": self.events[-20:],
             **self.extra_summary,
             "link_counters": self.link.counters.as_dict() if self.link is not None else None,

@@ -2,8 +2,9 @@
 
 A flight is `rctfc.closed_loop.run_closed_loop` (same plant and controller code as the lockstep MAVLink
 processes, no UDP). A run *fails* when the controller refuses its gains, raises, the plant crashes
-(tilt past the scenario's limit), a value turns non-finite, or the position error norm exceeds
-DIVERGED_M after the metrics start: failures are counted and reported, never dropped.
+(tilt past the scenario's limit), or rctfc.verdict.run_failed says so after the metrics start (non-finite,
+RMS error norm above STUDY_MAX_RMS_M = 1 m, max error norm above DIVERGED_M): failures are counted and
+reported with the bounds, never dropped.
 """
 
 from __future__ import annotations
@@ -19,11 +20,13 @@ from typing import Any
 import numpy as np
 
 from rctfc.errors import InputError
+from rctfc.verdict import STUDY_MAX_ERROR_M, STUDY_MAX_RMS_M, run_failed
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER_MISSION = ROOT / "mission" / "paper_sine.yaml"
 METRICS_FROM_S = 5.0  # docs/DESIGN.md#the-paper-scenario: metrics over t >= 5 s
-DIVERGED_M = 5.0  # position error norm (m) beyond which a flight counts as diverged (reference: 1 m sines)
+DIVERGED_M = STUDY_MAX_ERROR_M  # max position error norm (m) beyond which a flight counts as diverged
+MAX_RMS_M = STUDY_MAX_RMS_M  # RMS position error norm (m) beyond which a flight counts as failed
 
 
 @dataclass(frozen=True)
@@ -144,11 +147,15 @@ def fly(
         crashed=res.crashed,
         crash_t_s=res.crash_t_s,
     )
-    if res.crashed:
+    why = run_failed(bool(res.crashed), out["rms_norm_m"], out["max_norm_m"], max_rms_m=MAX_RMS_M,
+                     max_error_m=DIVERGED_M)
+    if why == "crash":
         out.update(failed=True, status="crashed", reason=f"{res.crashed} at t={res.crash_t_s:.3f} s")
-    elif not (math.isfinite(out["rms_norm_m"]) and math.isfinite(out["max_norm_m"])):
+    elif why == "non-finite":
         out.update(failed=True, status="diverged", reason="non-finite state or no samples after metrics start")
-    elif out["max_norm_m"] > DIVERGED_M:
+    elif why == "rms":
+        out.update(failed=True, status="inaccurate", reason=f"RMS error {out['rms_norm_m']:.3g} m > {MAX_RMS_M:g} m")
+    elif why == "max error":
         reason = f"position error {out['max_norm_m']:.3g} m > {DIVERGED_M:g} m"
         out.update(failed=True, status="diverged", reason=reason)
     return out

@@ -28,6 +28,7 @@ import numpy as np
 from rctfc.errors import InputError
 from rctfc.study.common import (
     DIVERGED_M,
+    MAX_RMS_M,
     METRICS_FROM_S,
     PAPER_MISSION,
     check_available,
@@ -165,7 +166,7 @@ def run_monte_carlo(
             "mission": _rel(mission), "duration_s": dur, "metrics_from_s": METRICS_FROM_S,
             "factor_range": [FACTOR_LO, FACTOR_HI], "disturbance_onset": onset,
             "disturbance_ramp_s": max(base.disturbance.ramp_s, RAMP_S) if onset == "ramp" else base.disturbance.ramp_s,
-            "diverged_m": DIVERGED_M,
+            "diverged_m": DIVERGED_M, "max_rms_m": MAX_RMS_M,
             "control_rate_hz": base.control_rate_hz, "physics_rate_hz": base.physics_rate_hz,
             "processes": procs, "cpu_count": os.cpu_count(), "float32_state": float32_state,
         },
@@ -199,7 +200,8 @@ def markdown(result: dict[str, Any]) -> str:
         + (f"ramped in over {c['disturbance_ramp_s']:g} s" if c.get("disturbance_onset", "ramp") == "ramp"
            or c['disturbance_ramp_s'] > 0 else "switched on as steps at t = 0")
         + ". Every controller flies the "
-        f"same plants. A run fails if refused, crashed, non-finite or its error norm exceeds {c['diverged_m']:g} m; "
+        f"same plants. A run fails if refused, crashed, non-finite, its RMS error norm exceeds "
+        f"{c.get('max_rms_m', math.inf):g} m or its max error norm {c['diverged_m']:g} m; "
         "failures count as +inf (`fail`) in median and worst. Saturated cycles (a rotor at a limit or an input "
         "reduced to fit) and chatter (RMS change of the rotor commands c_i per control cycle) over the metrics "
         "window. The controller sees the state "
