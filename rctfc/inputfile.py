@@ -70,7 +70,7 @@ def read_text(path: Path, shown: str, allowed: str) -> str:
     except OSError as e:
         raise InputError(f"{shown}: cannot read: {e.strerror} (allowed: {allowed})") from None
     if len(data) > MAX_FILE_BYTES:
-        raise InputError(f"{shown}: file is larger than {MAX_FILE_BYTES // 1024} KiB "
+        raise InputError(f"{shown}:1: size: the file is larger than {MAX_FILE_BYTES // 1024} KiB "
                          f"(allowed: at most {MAX_FILE_BYTES} bytes)")
     try:
         return data.decode("utf-8")

@@ -63,7 +63,7 @@ def test_fly_hover_writes_summary_and_complete_logs(tmp_path):
 def test_fly_max_rms_verdict_fails_with_exit_1(tmp_path):
     r = rctfc("fly", "mission/hover.yaml", "--duration", "3", "--log-dir", str(tmp_path), "--max-rms", "0.0000001")
     assert r.returncode == 1, r.stdout + r.stderr
-    assert "verdict      fail" in r.stdout
+    assert "verdict      FAIL: rms_m" in r.stdout
 
 
 def test_fly_bad_mission_is_exit_2_and_starts_nothing(tmp_path):
@@ -161,8 +161,8 @@ def test_fly_realtime_with_speed_factor(tmp_path):
     assert info["clock"] == "realtime"
     sim = info["simulator"]
     assert sim["counters"]["free_run_steps"] == 0 and sim["counters"]["steps"] >= 3000
-    flying_wall_s = sim["wall_time_s"] - 1.1  # less start-up, arming and 0.6 s of setpoints before OFFBOARD
-    assert 1.0 < flying_wall_s < 3.0  # 3 s of mission at twice real time: about 1.5 s
+    # real time runs from the simulator's start (start-up, the setpoint stream before OFFBOARD, hand-over)
+    assert sim["sim_time_s"] / sim["wall_time_s"] == pytest.approx(2.0, rel=0.25)
     assert info["summary"]["tracking"]["rms_norm_m"] < 0.05
 
 

@@ -67,7 +67,8 @@ def test_tlog_is_stamped_in_sim_time_for_a_lockstep_flight(gusty_flight):
     while (m := log.recv_match(type="ATTITUDE_QUATERNION")) is not None:
         states.append((m._timestamp, m.time_boot_ms))
     assert len(states) > 3000
-    (s0, b0), (s1, b1) = states[10], states[-1]
+    # from a state after the start (the state at t = 0 is re-sent while time is frozen before OFFBOARD)
+    (s0, b0), (s1, b1) = next(s for s in states if s[1] >= 10), states[-1]
     assert abs((s1 - s0) - (b1 - b0) * 1e-3) < 1e-3, (s1 - s0, (b1 - b0) * 1e-3)
 
 

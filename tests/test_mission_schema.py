@@ -51,9 +51,10 @@ def test_every_shipped_mission_passes_check(capsys):
 def test_shipped_mission_within_its_limits(path):
     m = load_mission(path)
     st = m.stats(dt_s=0.005)
-    assert st.speed_m_s.value <= m.limits.max_speed_m_s
-    assert st.acc_m_s2.value <= m.limits.max_acc_m_s2
-    assert st.tilt_rad.value <= m.limits.max_tilt_rad
+    tol = 1 + 1e-9  # the checker's own tolerance (a cruise exactly at the limit samples as 5.000000000000001)
+    assert st.speed_m_s.value <= m.limits.max_speed_m_s * tol
+    assert st.acc_m_s2.value <= m.limits.max_acc_m_s2 * tol
+    assert st.tilt_rad.value <= m.limits.max_tilt_rad * tol
     if m.start == "ground":
         assert st.max_z_m.value <= 1e-9  # never below the ground (NED z down)
     assert m.name and m.source == path

@@ -260,8 +260,7 @@ class OffboardNode:
         next_ts = self._last_fresh
         stale_reported = False
         while True:
-            if self.pump(0.05, spin_s):
-                return
+            done = self.pump(0.05, spin_s)  # True at the mission's end, after the checks below
             now = time.monotonic()
             if now >= next_hb:
                 self._heartbeat()
@@ -277,6 +276,8 @@ class OffboardNode:
                 raise ModeLeftError(f"the vehicle left {self.modes.offboard_name} at t={self.t_rel_s:.3f} s "
                                     f"({self.left}); mission ended, not flown to its end"
                                     + (f"; last message: {self.events[-1]}" if self.events else ""))
+            if done:
+                return
             silent_s = now - self._last_fresh
             if silent_s > self.cfg.stale_s and not stale_reported:
                 stale_reported = True
