@@ -31,7 +31,8 @@ def control(sim, tmp_path, *args: str) -> subprocess.Popen:
 
 def test_a_ground_station_switching_modes_ends_the_mission_with_exit_5(sim_factory, tmp_path):
     port = free_port()
-    sim = sim_factory("--realtime", "--gcs", f"udpout:127.0.0.1:{port}", "--report", str(tmp_path / "sim.json"))
+    sim = sim_factory("--realtime", "--gcs", f"udpout:127.0.0.1:{port}", "--gcs-policy", "command",
+                      "--report", str(tmp_path / "sim.json"))
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
     proc = control(sim, tmp_path)
     for line in proc.stdout:  # flying: 2 s into the mission

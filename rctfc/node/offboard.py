@@ -63,7 +63,7 @@ ATTITUDE_TARGET_RATES_IGNORED = 0b111  # ATTITUDE_TARGET_TYPEMASK: body roll, pi
 class NodeConfig:
     link_url: str = "udpout:127.0.0.1:14540"
     heartbeat_timeout_s: float = 10.0
-    command_timeout_s: float = 2.0
+    command_timeout_s: float = 4.0  # per command, over all its retries
     stale_s: float = 0.5
     lost_s: float = 3.0
     setpoint_rate_hz: float = 50.0  # POSITION_TARGET_LOCAL_NED stream, sim time
@@ -173,7 +173,7 @@ class OffboardNode:
                 self._on_other(m)
         return done
 
-    def command(self, cmd: int, *params: float, retries: int = 3) -> int:
+    def command(self, cmd: int, *params: float, retries: int = 10) -> int:
         """COMMAND_LONG with retries, answering states meanwhile; returns the MAV_RESULT of the COMMAND_ACK."""
         p = list(params) + [0.0] * (7 - len(params))
         self.acks.pop(cmd, None)
