@@ -257,3 +257,25 @@ def test_px4_attitude_setpoints_that_stop_trigger_the_offboard_loss_failsafe(sim
     assert late.time_boot_ms - stopped_ms >= 1000  # COM_OF_LOSS_T of sim time passed first
     assert sim.stop() == 0 and "failsafes=1" in sim.output
 
+
+def _setpoint_of(conn, kind: str):
+    if kind == "group0":
+        return lambda att, pos: conn.mav.set_actuator_control_target_send(
+            pos.time_boot_ms * 1000, 0, 1, 1, [0.0, 0.0, 0.0, 0.0, 0, 0, 0, 0])
+    mask = IGNORE_RATES if kind == "attitude" else IGNORE_ATTITUDE
+    return lambda att, pos: send_attitude(conn, pos.time_boot_ms, (1, 0, 0, 0), 0.0, mask)
+
+
+@pytest.mark.parametrize("kind", ["attitude", "rates", "group0"])
+def test_px4_offboard_needs_a_stream_of_any_setpoint_kind_first(sim_factory, kind):
+    """PX4 (docs.px4.io, Offboard Mode): "The vehicle must be already be receiving a stream of target
+    setpoints (>2Hz) before this mode can be engaged"; attitude, rate and group-0 setpoints all count."""
+    sim, conn = start(sim_factory, *(("--mixer", "quad-plus") if kind == "group0" else ()))
+    assert command(conn, ML.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ML.MAV_RESULT_ACCEPTED
+    assert command(conn, ML.MAV_CMD_DO_SET_MODE, 1, 6) == ML.MAV_RESULT_DENIED
+    assert recv_until(conn, lambda m: m.get_type() == "STATUSTEXT" and "Offboard denied" in m.text)
+    fly(conn, PRESTREAM, _setpoint_of(conn, kind))
+    assert command(conn, ML.MAV_CMD_DO_SET_MODE, 1, 6) == ML.MAV_RESULT_ACCEPTED
+    hb = recv_until(conn, lambda m: m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1)
+    assert (hb.custom_mode >> 16) & 0xFF == 6  # OFFBOARD
+    assert sim.stop() == 0 and "rejected=0" in sim.output
