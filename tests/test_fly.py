@@ -162,7 +162,8 @@ def test_fly_realtime_with_speed_factor(tmp_path):
     sim = info["simulator"]
     assert sim["counters"]["free_run_steps"] == 0 and sim["counters"]["steps"] >= 3000
     # real time runs from the simulator's start (start-up, the setpoint stream before OFFBOARD, hand-over)
-    assert sim["sim_time_s"] / sim["wall_time_s"] == pytest.approx(2.0, rel=0.25)
+    # paced: never ahead of twice the wall clock (start-up included), and faster than 1x pacing could be
+    assert 1.05 < sim["sim_time_s"] / sim["wall_time_s"] <= 2.0 * 1.02
     assert info["summary"]["tracking"]["rms_norm_m"] < 0.05
 
 

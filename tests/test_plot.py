@@ -78,7 +78,9 @@ def test_log_is_read_with_units_stripped(flight_log: Path) -> None:
     assert np.all(np.diff(d.t) > 0.0)
     # the hover mission climbs to 1 m: z (NED, down) reaches about -1
     assert d.cols["z_m"].min() == pytest.approx(-1.0, abs=0.05)
-    assert d.cols["err_z_m"] == pytest.approx(d.cols["z_m"] - d.cols["ref_z_m"], abs=1e-9)
+    # every CSV value is printed with 9 significant digits: each carries a relative rounding error <= 5e-9
+    z, ref, err = d.cols["z_m"], d.cols["ref_z_m"], d.cols["err_z_m"]
+    assert np.all(np.abs(err - (z - ref)) <= 5e-9 * (np.abs(z) + np.abs(ref) + np.abs(err)) + 1e-15)
 
 
 def test_overlay_of_two_logs(flight_log: Path, figures: tuple[Path, str], tmp_path: Path) -> None:
