@@ -2,9 +2,10 @@
 
 A state's `time_boot_ms` drives the mission clock, so a forged or corrupted stamp (e.g. 4e9 ms) must
 never end a mission. A new stamp is accepted if it is later than the last accepted one by at most
-`2 * period + max_speed * wall time since then`: lockstep advances one period per state, real time at
-`--speed` (<= max_speed) times the wall clock, and lost datagrams only widen the gap as wall time
-passes. Anything else is refused and counted, except that `resync_states` consecutive refused states
+`2 * period + SLACK_MS + max_speed * wall time since then`: lockstep advances one period per state,
+real time at `--speed` (<= max_speed) times the wall clock, lost datagrams widen the gap as wall time
+passes, and SLACK_MS covers states read in a burst from a queue (a lost one among them is a gap in
+no wall time). Anything else is refused and counted, except that `resync_states` consecutive refused states
 each one or two periods after the previous one are taken as the vehicle's new timeline (a rebooted
 autopilot, a real-time simulator faster than max_speed that lost a datagram).
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 MAX_SPEED = 20.0  # sim seconds per wall second a gap may cover
 RESYNC_STATES = 10
+SLACK_MS = 1000.0  # a gap this long is plausible whenever it is read
 
 NEW, RESENT, BACKWARDS, JUMP = "new", "resent", "backwards", "jump"
 
@@ -38,7 +40,7 @@ class StateClock:
             dt = t_ms - last
             if dt == 0:
                 return RESENT
-            limit = 2.0 * self.period_ms + self.max_speed * (wall_s - self._last_wall_s) * 1000.0
+            limit = 2.0 * self.period_ms + SLACK_MS + self.max_speed * (wall_s - self._last_wall_s) * 1000.0
             if dt < 0 or dt > limit:
                 if self._continues_run(t_ms):
                     self._run.clear()
