@@ -8,7 +8,7 @@ units: {length: m, time: s, angle: deg}
 start: air
 scenario: paper
 metrics_from_s: 5.0
-limits: {max_speed_m_s: 5.0, max_acc_m_s2: 4.0, max_tilt_deg: 35.0}
+limits: {max_speed_m_s: 5.5, max_acc_m_s2: 4.0, max_tilt_deg: 35.0}
 segments:
   - type: circle
     radius_m: 8.0
