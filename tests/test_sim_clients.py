@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 from conftest import recv_until
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink2
 
 ML = mavutil.mavlink
 NAN = math.nan
@@ -195,8 +196,10 @@ def test_ground_station_link_answers_the_same_requests(sim_factory, policy, arm_
     gsock.settimeout(0.5)
     args = ("--gcs-policy", policy) if policy != "observe" else ()
     sim = sim_factory("--realtime", "--gcs", f"udpout:127.0.0.1:{gsock.getsockname()[1]}", *args)
-    parser = mavutil.mavlink.MAVLink(None)
-    gcs = mavutil.mavlink.MAVLink(None, srcSystem=255, srcComponent=230)
+    # MAVLink 2 definitions (COMMAND_ACK's target ids are an extension): mavutil.mavlink is the v1 dialect
+    # unless MAVLINK20 was set before pymavlink was first imported
+    parser = mavlink2.MAVLink(None)
+    gcs = mavlink2.MAVLink(None, srcSystem=255, srcComponent=230)
 
     def receive_until(pred, timeout_s: float = 5.0):
         deadline = time.monotonic() + timeout_s
