@@ -321,6 +321,7 @@ async def mavsdk_offboard(d, thrust: float) -> None:
         return
     await _step("offboard.set_actuator_control (SET_ACTUATOR_CONTROL_TARGET)", d.offboard.set_actuator_control(
         control(thrust)))
+    await asyncio.sleep(1.5)  # MAVSDK streams the setpoint at 20 Hz; PX4 wants the stream running before OFFBOARD
     if not await _step("offboard.start (DO_SET_MODE OFFBOARD)", d.offboard.start()):
         return
     await _wait("flight_mode OFFBOARD", t.flight_mode, lambda m: m == FlightMode.OFFBOARD, 5)
@@ -461,7 +462,8 @@ def _px4_steps(step, mp: MavProxy, session: str) -> None:
          r"NAV_LAND: ACCEPTED", r"Mode LAND", r"DISARMED", timeout_s=15)
     step("wp list (empty mission)", "wp list", r"Requesting 0 waypoints")
     step("param show", "param show COM_OF_LOSS_T", r"COM_OF_LOSS_T\s+\d")
-    step("an unknown command is ACKed UNSUPPORTED", "long 12345", r"COMMAND_ACK \{command : 12345, result : 3")
+    step("an unknown command is ACKed, refused (UNSUPPORTED, or DENIED by the ground-station policy)", "long 12345",
+         r"COMMAND_ACK \{command : 12345, result : [23]\b")
 
 
 def _ardupilot_steps(step, mp: MavProxy, session: str) -> None:
