@@ -242,6 +242,10 @@ def check_flight(args: argparse.Namespace):  # noqa: ANN201 (Mission, Scenario)
         check_link_url(args.connect, "--connect")
     elif args.dry_run:
         raise InputError("--dry-run: only with --connect URL (a vehicle rctfc did not start)")
+    else:  # our own simulator: its personality is known before it starts
+        from rctfc.node.modes import ARDUPILOT, PX4, check_profile
+
+        check_profile(ARDUPILOT if args.autopilot == "ardupilot" else PX4, args.output)
     args.flight_key = key_from_options(args, "rctfc fly")
     from rctfc.node.vehicle_info import parse_param_sets
 

@@ -44,6 +44,8 @@ def cwd(tmp_path, monkeypatch) -> Path:
     (["--speed", "2"], "only with --realtime"),
     (["--realtime", "--speed", "0"], "--speed 0"),
     (["--connect", "bogus"], "--connect 'bogus'"),
+    (["--autopilot", "ardupilot"], "--output rotors: ArduPilot does not accept it"),
+    (["--autopilot", "ardupilot", "--output", "px4-actuators"], "--output px4-actuators: ArduPilot"),
 ])
 def test_fly_refuses_bad_options_before_creating_the_log_folder(capsys, cwd, args, says):
     line = refused(capsys, "fly", HOVER, *args)
