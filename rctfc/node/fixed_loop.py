@@ -42,6 +42,9 @@ WARN_RATE_FRACTION = 0.8
 COMMAND_RETRY_S = 0.5
 TIMESYNC_PERIOD_S = 0.25  # a clock that drifts (a loaded simulator) is followed within about a second
 PREFLIGHT_S = 0.5  # stream rates are measured over this much pre-stream before anything is armed
+OFFBOARD_ATTEMPTS = 8  # mode requests while the autopilot answers DENIED / TEMPORARILY_REJECTED
+OFFBOARD_RETRY_S = 0.5  # more streaming before asking again (PX4 wants the stream running first)
+MODE_RETRY_RESULTS = (1, 2)  # MAV_RESULT_TEMPORARILY_REJECTED, MAV_RESULT_DENIED
 PREFLIGHT_MIN_S = 0.2  # ... and never less, even with --prestream 0
 
 
@@ -71,6 +74,7 @@ class FixedRateLoop:
         self.prop = Propagator(mass_kg, g_m_s2)
         self.arm = arm
         self.prestream_s = prestream_s
+        self._mode_attempts = 0
         self.min_rate_fraction = min_rate_fraction
         self.safety = SafetyMonitor(limits or Limits())
         self.quiet = quiet
@@ -268,6 +272,10 @@ class FixedRateLoop:
                 self._to_switching()
         elif self.phase == "switching":
             c = self._cmd
+            if c.result in MODE_RETRY_RESULTS and self._mode_attempts < OFFBOARD_ATTEMPTS:
+                self.phase = "armed"  # keep streaming setpoints, ask again after OFFBOARD_RETRY_S
+                self.prestream_s = now - t0 + OFFBOARD_RETRY_S
+                return
             if c.result is not None and c.result != 0:
                 raise FlightError(f"{node.modes.offboard_name} mode refused (MAV_RESULT {c.result}); "
                                   + "; ".join(node.events[-2:]))
@@ -276,6 +284,7 @@ class FixedRateLoop:
 
     def _to_switching(self) -> None:
         self.phase = "switching"
+        self._mode_attempts += 1
         self._start_command(MAV_CMD_DO_SET_MODE, 1.0, *self.node.modes.offboard)
 
     def _start_mission(self) -> None:
