@@ -90,7 +90,10 @@ def _fly(tmp_path, name: str, attack_n: int, duration_s: float) -> dict:
     sim = SimProcess("--scenario", "nominal", "--gcs", f"udpout:127.0.0.1:{gcs.getsockname()[1]}",
                      "--report", str(report))
     log = tmp_path / name
-    ctl = subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--arm", "mission/hover.yaml", "--connect",
+    mission = tmp_path / "long_hover.yaml"  # the shipped hover is 16 s: too short to outlast the full flood
+    hover = (ROOT / "mission/hover.yaml").read_text()
+    mission.write_text(hover.replace("duration_s: 10.0", f"duration_s: {duration_s}"))
+    ctl = subprocess.Popen([sys.executable, "-m", "rctfc", "control", "--arm", str(mission), "--connect",
                             sim.connect_url, "--duration", str(duration_s), "--log-folder", str(log), "--progress"],
                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     sent = {"sim": 0, "gcs": 0, "ctl": 0}
@@ -124,11 +127,12 @@ def _fly(tmp_path, name: str, attack_n: int, duration_s: float) -> dict:
                     if lag > 0:
                         time.sleep(lag)
             result["attack_s"] = time.monotonic() - t0
-            assert ctl.poll() is None, "the flight ended before the attack did: lengthen it"
             time.sleep(0.5)  # the queues drain
+            assert ctl.poll() is None, "the flight ended before the attack was measured: lengthen it"
             result["rss_kb"] = (rss0, (rss_kb(sim.proc.pid), rss_kb(ctl.pid)))
             result["drops"] = {"sim": udp_drops(sim.proc.pid, sim_port), "gcs": udp_drops(sim.proc.pid, gcs_port),
                                "ctl": udp_drops(ctl.pid, ctl_port)}
+            assert ctl.poll() is None, "the flight ended while the attack was measured: lengthen it"
             for s in strangers:
                 s.close()
         out = ctl.communicate(timeout=600)[0]
@@ -146,7 +150,9 @@ def _fly(tmp_path, name: str, attack_n: int, duration_s: float) -> dict:
 
 
 def _check(tmp_path, n: int) -> dict:
-    duration_s = 4.0 if n <= 5000 else 40.0  # longer than the attack takes
+    # Lockstep runs several times faster than real time on a quiet machine; the flight must outlast the attack
+    # (n / RATE_HZ of wall time) plus the drain and the /proc reads, with a wide margin.
+    duration_s = 24.0 if n <= 5000 else 120.0  # lockstep ~5x real time here: 3x the attack plus drain
     clean = _fly(tmp_path, "clean", 0, duration_s)
     hit = _fly(tmp_path, "attacked", n, duration_s)
     assert hit["csv"] == clean["csv"] and len(clean["csv"]) > 1000  # bit-identical trajectory
