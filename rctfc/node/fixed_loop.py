@@ -42,8 +42,6 @@ WARN_RATE_FRACTION = 0.8
 COMMAND_RETRY_S = 0.5
 TIMESYNC_PERIOD_S = 0.25  # a clock that drifts (a loaded simulator) is followed within about a second
 PREFLIGHT_S = 0.5  # stream rates are measured over this much pre-stream before anything is armed
-OFFBOARD_ATTEMPTS = 8  # mode requests while the autopilot answers DENIED / TEMPORARILY_REJECTED
-OFFBOARD_RETRY_S = 0.5  # more streaming before asking again (PX4 wants the stream running first)
 MODE_RETRY_RESULTS = (1, 2)  # MAV_RESULT_TEMPORARILY_REJECTED, MAV_RESULT_DENIED
 PREFLIGHT_MIN_S = 0.2  # ... and never less, even with --prestream 0
 
@@ -272,9 +270,11 @@ class FixedRateLoop:
                 self._to_switching()
         elif self.phase == "switching":
             c = self._cmd
-            if c.result in MODE_RETRY_RESULTS and self._mode_attempts < OFFBOARD_ATTEMPTS:
-                self.phase = "armed"  # keep streaming setpoints, ask again after OFFBOARD_RETRY_S
-                self.prestream_s = now - t0 + OFFBOARD_RETRY_S
+            # DENIED / TEMPORARILY_REJECTED: keep streaming setpoints (PX4 wants the stream running first)
+            # and ask again after another offboard_stream_s, as the lockstep path does (NodeConfig)
+            if c.result in MODE_RETRY_RESULTS and self._mode_attempts < node.cfg.offboard_attempts:
+                self.phase = "armed"
+                self.prestream_s = now - t0 + node.cfg.offboard_stream_s
                 return
             if c.result is not None and c.result != 0:
                 raise FlightError(f"{node.modes.offboard_name} mode refused (MAV_RESULT {c.result}); "
