@@ -48,8 +48,20 @@ class BatchResult:
     record: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def _f32(a: np.ndarray) -> np.ndarray:
-    return a.astype(np.float32).astype(np.float64)
+class _Float32Round:
+    """The 13 state arrays rounded to float32 and back, as MAVLink carries them: one cast per array into
+    a preallocated float32 block, then one widening into a fresh (13, N) float64 block per call (fresh,
+    since controllers keep references to what they were given)."""
+
+    def __init__(self, n: int) -> None:
+        self._f32 = np.empty((13, n), dtype=np.float32)
+
+    def __call__(self, arrays: tuple) -> tuple:
+        b32 = self._f32
+        for i, a in enumerate(arrays):
+            b32[i] = a
+        s = b32.astype(np.float64)
+        return tuple(s[0:3]), tuple(s[3:6]), tuple(s[6:10]), tuple(s[10:13])
 
 
 def run_batch(
@@ -89,6 +101,8 @@ def run_batch(
     prev_c: np.ndarray | None = None
     rec: dict[str, list] = {"t": [], "pos": [], "cmd": [], "alive": []} if record else {}
     alive = np.ones(n, dtype=bool)
+    all_alive = True  # the common case: no np.where masks needed
+    f32 = _Float32Round(n)
     cpu0, wall0 = time.process_time(), time.perf_counter()
     for k in range(steps):
         t = k / control_rate_hz
@@ -96,28 +110,35 @@ def run_batch(
         quat = (plant.qw, plant.qx, plant.qy, plant.qz)
         m_pos, m_vel, m_q, m_w = rig.measure()
         if float32_state:
-            s = _f32(np.stack((*m_pos, *m_vel, *m_q, *m_w)))
-            m_pos, m_vel, m_q, m_w = tuple(s[0:3]), tuple(s[3:6]), tuple(s[6:10]), tuple(s[10:13])
+            m_pos, m_vel, m_q, m_w = f32((*m_pos, *m_vel, *m_q, *m_w))
         ref = trajectory.sample(t)
         c, sat, q_r = controller.update(m_pos, m_vel, m_q, m_w, ref)
         rig.command(c)
         # metrics of sample k (true state at t_k), for vehicles not crashed before t_k
         flown += alive
-        sat_count += sat & alive
-        np.maximum(peak, np.where(alive, np.max(c, axis=0), 0.0), out=peak)
+        if all_alive:
+            sat_count += sat
+            np.maximum(peak, np.max(c, axis=0), out=peak)
+        else:
+            sat_count += sat & alive
+            np.maximum(peak, np.where(alive, np.max(c, axis=0), 0.0), out=peak)
         if t >= t_from_s - 1e-9:
             e = np.stack((pos[0] - ref.pos[0], pos[1] - ref.pos[1], pos[2] - ref.pos[2]))
-            e = np.where(alive, e, 0.0)
+            if not all_alive:
+                e = np.where(alive, e, 0.0)
             sq += e * e
             np.maximum(mx, np.abs(e), out=mx)
             np.maximum(max_norm, np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), out=max_norm)
             dot = np.abs(quat[0] * q_r[0] + quat[1] * q_r[1] + quat[2] * q_r[2] + quat[3] * q_r[3])
-            ang = np.where(alive, 2.0 * np.arccos(np.minimum(dot, 1.0)), 0.0)
+            ang = 2.0 * np.arccos(np.minimum(dot, 1.0))
+            if not all_alive:
+                ang = np.where(alive, ang, 0.0)
             att_sq += ang * ang
             np.maximum(att_max, ang, out=att_max)
             if prev_c is not None:
                 d = c - prev_c
-                chat += np.where(alive, np.sum(d * d, axis=0), 0.0)
+                dd = np.sum(d * d, axis=0)
+                chat += dd if all_alive else np.where(alive, dd, 0.0)
             count += alive
             prev_c = c
         if record:
@@ -127,6 +148,7 @@ def run_batch(
             rec["alive"].append(alive.copy())
         rig.advance(sub, dt_phys)
         alive = plant.crash_code == CRASH_NONE
+        all_alive = all_alive and bool(alive.all())
         if k % 256 == 255:
             bad = ~(np.isfinite(plant.px) & np.isfinite(plant.py) & np.isfinite(plant.pz))
             nonfinite |= bad & alive

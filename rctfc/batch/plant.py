@@ -211,23 +211,26 @@ class BatchPlant:
             acc = tuple(np.where(self.on_ground, 0.0, x) for x in acc)
         return acc
 
-    def _inputs(self, w: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
-        """(f_T / m, (tau + d_tau) / J) for rotor speeds w (4, N) at time t; tau from eq (3)."""
+    def _rotor_forces(self, w: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(f_T / m, tau_x, tau_y, tau_z) for rotor speeds w (4, N); tau from eq (3)."""
         p = self.params
         k = p.k_fw_n_s2
         f1, f2, f3, f4 = k * w[0] * w[0], k * w[1] * w[1], k * w[2] * w[2], k * w[3] * w[3]
         l_rc = p.arm_length_m
-        tx = l_rc * (f2 - f4)
-        ty = l_rc * (f1 - f3)
-        tz = p.k_fm_m * (f1 - f2 + f3 - f4)
+        return ((f1 + f2 + f3 + f4) / p.mass_kg, l_rc * (f2 - f4), l_rc * (f1 - f3),
+                p.k_fm_m * (f1 - f2 + f3 - f4))
+
+    def _inputs(self, forces: tuple[np.ndarray, ...], t: float) -> tuple[np.ndarray, ...]:
+        """(f_T / m, (tau + d_tau) / J) at time t from _rotor_forces."""
+        a, tx, ty, tz = forces
         d = self.disturbance
         if d is not None and d.has_torque:
             dx, dy, dz = d.torque(t)
-            tx += dx
-            ty += dy
-            tz += dz
+            tx = tx + dx
+            ty = ty + dy
+            tz = tz + dz
         ij = self._inv_j
-        return ((f1 + f2 + f3 + f4) / p.mass_kg, tx * ij[0], ty * ij[1], tz * ij[2])
+        return (a, tx * ij[0], ty * ij[1], tz * ij[2])
 
     def _ext(self, t: float) -> tuple[np.ndarray, ...]:
         """d_f / m + [0, 0, g] (m/s^2, NED)."""
@@ -259,7 +262,10 @@ class BatchPlant:
         t0 = self.t_s
         h = dt_s
         w0, wh, w1 = self._rotor_speeds(h)
-        a0, bx0, by0, bz0 = self._inputs(w0, t0)
+        f0 = self._rotor_forces(w0)  # ideal rotors: w0, wh and w1 are one array, its forces computed once
+        fh = f0 if wh is w0 else self._rotor_forces(wh)
+        f1 = f0 if w1 is w0 else self._rotor_forces(w1)
+        a0, bx0, by0, bz0 = self._inputs(f0, t0)
         ex0, ey0, ez0 = self._ext(t0)
         stay = None
         if np.any(self.on_ground):
@@ -267,9 +273,9 @@ class BatchPlant:
             stay = self.on_ground & (ez0 - a0 >= 0.0)
             self.on_ground &= stay
             held = (self.px[stay], self.py[stay], self.pz[stay], self.qw[stay], self.qz[stay])
-        ah, bxh, byh, bzh = self._inputs(wh, t0 + 0.5 * h)
+        ah, bxh, byh, bzh = self._inputs(fh, t0 + 0.5 * h)
         exh, eyh, ezh = self._ext(t0 + 0.5 * h)
-        a1, bx1, by1, bz1 = self._inputs(w1, t0 + h)
+        a1, bx1, by1, bz1 = self._inputs(f1, t0 + h)
         ex1, ey1, ez1 = self._ext(t0 + h)
         cx, cy, cz = self._c
         px, py, pz = self.px, self.py, self.pz
@@ -277,28 +283,31 @@ class BatchPlant:
         qw, qx, qy, qz = self.qw, self.qx, self.qy, self.qz
         wx, wy, wz = self.wx, self.wy, self.wz
         hh = 0.5 * h
+        n0 = _neg_thrust(a0)
+        nh = n0 if ah is a0 else _neg_thrust(ah)
+        n1 = n0 if a1 is a0 else (nh if a1 is ah else _neg_thrust(a1))
 
-        k1 = _deriv(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, a0, ex0, ey0, ez0, bx0, by0, bz0, cx, cy, cz)
+        k1 = _deriv(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, n0, ex0, ey0, ez0, bx0, by0, bz0, cx, cy, cz)
         v1x, v1y, v1z = vx + hh * k1[0], vy + hh * k1[1], vz + hh * k1[2]
         k2 = _deriv(
             v1x, v1y, v1z,
             qw + hh * k1[3], qx + hh * k1[4], qy + hh * k1[5], qz + hh * k1[6],
             wx + hh * k1[7], wy + hh * k1[8], wz + hh * k1[9],
-            ah, exh, eyh, ezh, bxh, byh, bzh, cx, cy, cz,
+            nh, exh, eyh, ezh, bxh, byh, bzh, cx, cy, cz,
         )
         v2x, v2y, v2z = vx + hh * k2[0], vy + hh * k2[1], vz + hh * k2[2]
         k3 = _deriv(
             v2x, v2y, v2z,
             qw + hh * k2[3], qx + hh * k2[4], qy + hh * k2[5], qz + hh * k2[6],
             wx + hh * k2[7], wy + hh * k2[8], wz + hh * k2[9],
-            ah, exh, eyh, ezh, bxh, byh, bzh, cx, cy, cz,
+            nh, exh, eyh, ezh, bxh, byh, bzh, cx, cy, cz,
         )
         v3x, v3y, v3z = vx + h * k3[0], vy + h * k3[1], vz + h * k3[2]
         k4 = _deriv(
             v3x, v3y, v3z,
             qw + h * k3[3], qx + h * k3[4], qy + h * k3[5], qz + h * k3[6],
             wx + h * k3[7], wy + h * k3[8], wz + h * k3[9],
-            a1, ex1, ey1, ez1, bx1, by1, bz1, cx, cy, cz,
+            n1, ex1, ey1, ez1, bx1, by1, bz1, cx, cy, cz,
         )
         s = h / 6.0
         px = px + s * (vx + 2.0 * v1x + 2.0 * v2x + v3x)
@@ -362,11 +371,18 @@ def _lag_slew(w0: np.ndarray, wc: np.ndarray, t: float, tau: np.ndarray, slew: n
         return np.where(ramp, w0 + np.copysign(slew * t, e0), lag)
 
 
-def _deriv(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, a_t, ex, ey, ez, bx, by, bz, cx, cy, cz):  # noqa: ANN001, ANN202
-    """Right-hand side of eqs (1)-(2) for v, q, w (as sim.plant._deriv, over arrays)."""
-    ax = -a_t * 2.0 * (qx * qz + qw * qy) + ex
-    ay = -a_t * 2.0 * (qy * qz - qw * qx) + ey
-    az = -a_t * (1.0 - 2.0 * (qx * qx + qy * qy)) + ez
+def _neg_thrust(a_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(-a_t, -a_t * 2.0): the factors _deriv uses, computed once per thrust (the same values, bit for bit)."""
+    na = -a_t
+    return na, na * 2.0
+
+
+def _deriv(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, nt, ex, ey, ez, bx, by, bz, cx, cy, cz):  # noqa: ANN001, ANN202
+    """Right-hand side of eqs (1)-(2) for v, q, w (as sim.plant._deriv, over arrays); nt = _neg_thrust(a_t)."""
+    na, na2 = nt
+    ax = na2 * (qx * qz + qw * qy) + ex
+    ay = na2 * (qy * qz - qw * qx) + ey
+    az = na * (1.0 - 2.0 * (qx * qx + qy * qy)) + ez
     dqw = -0.5 * (qx * wx + qy * wy + qz * wz)
     dqx = 0.5 * (qw * wx + qy * wz - qz * wy)
     dqy = 0.5 * (qw * wy + qz * wx - qx * wz)
