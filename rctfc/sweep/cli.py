@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 from pathlib import Path
 
-from rctfc.errors import EXIT_OK, InputError
+from rctfc.errors import EXIT_INTERRUPTED, EXIT_OK, InputError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -81,12 +82,22 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers: {args.workers} out of range (allowed: >= 1)")
     out = Path(args.out) if args.out else Path("sweeps-out") / spec.name
-    from rctfc.sweep.engine import run_sweep
+    from rctfc.sweep.engine import chunks_finished, run_sweep
 
     plain = args.no_color or bool(os.environ.get("NO_COLOR")) or not sys.stderr.isatty()
-    with _Progress(plain, spec.name) as prog:
-        summary = run_sweep(spec, out, spec_path.read_text(encoding="utf-8"), engine=args.engine,
-                            workers=args.workers, address=args.address, progress=prog.update)
+    stop = _Stop()
+    stop.install()
+    try:
+        with _Progress(plain, spec.name) as prog:
+            summary = run_sweep(spec, out, spec_path.read_text(encoding="utf-8"), engine=args.engine,
+                                workers=args.workers, address=args.address, progress=prog.update)
+    except KeyboardInterrupt:
+        done, total = chunks_finished(spec, out) if (out / "plan.json").exists() else (0, 0)
+        print(f"rctfc sweep: {stop.name}: stopped; {done} of {total} chunks finished in {out}; "
+              "the same command resumes", file=sys.stderr)
+        return stop.exit_code
+    finally:
+        stop.uninstall()
     print((out / "summary.md").read_text(), end="")
     fails = sum(c["failures"] for c in summary["cells"])
     print(f"sweep {spec.name}: {sum(c['runs'] for c in summary['cells'])} runs, {fails} failed; "
@@ -96,6 +107,38 @@ def run(args: argparse.Namespace) -> int:
 
 def _overrides(spec, args: argparse.Namespace):  # noqa: ANN001, ANN202
     return spec.with_overrides(n=args.n, duration_s=args.duration, seed=args.seed, chunk=args.chunk)
+
+
+class _Stop:
+    """The first SIGINT, SIGTERM or SIGHUP raises KeyboardInterrupt (the engine then stops its workers and
+    keeps the finished chunks); later ones are ignored so that the stop is not cut short."""
+
+    def __init__(self) -> None:
+        self.signum: int = signal.SIGINT
+        self._fired = False
+        self._old: dict = {}
+
+    @property
+    def name(self) -> str:
+        return "interrupted" if self.signum == signal.SIGINT else signal.Signals(self.signum).name
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_INTERRUPTED if self.signum == signal.SIGINT else 128 + self.signum
+
+    def install(self) -> None:
+        for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            self._old[s] = signal.signal(s, self._on_signal)
+
+    def uninstall(self) -> None:
+        for s, h in self._old.items():
+            signal.signal(s, h)
+
+    def _on_signal(self, signum: int, frame: object) -> None:
+        if not self._fired:
+            self._fired = True
+            self.signum = signum
+            raise KeyboardInterrupt
 
 
 class _Progress:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -60,14 +61,24 @@ def prepare_out(spec: SweepSpec, out: Path, spec_text: str) -> set[str]:
     return {p.name for p in (out / "chunks").glob("*.csv")}
 
 
+def _worker_signals() -> None:
+    """Pool worker: Ctrl-C (SIGINT to the whole process group) is for the parent alone, and SIGTERM
+    kills at once, so that Pool.terminate() (the parent's stop) ends a worker mid-chunk."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+
 def _local(tasks: list, workers: int) -> Iterator[tuple]:
+    """Chunks on a fork pool; leaving the generator early (an exception, a signal turned into
+    KeyboardInterrupt by the CLI) terminates and joins every worker (Pool.__exit__)."""
     if workers <= 1 or len(tasks) <= 1:
         for t in tasks:
             yield run_chunk(t)
         return
     import multiprocessing
 
-    with multiprocessing.get_context("fork").Pool(min(workers, len(tasks))) as pool:
+    with multiprocessing.get_context("fork").Pool(min(workers, len(tasks)), initializer=_worker_signals) as pool:
         yield from pool.imap_unordered(run_chunk, tasks, chunksize=1)
 
 
@@ -111,16 +122,26 @@ def run_sweep(spec: SweepSpec, out: Path, spec_text: str, *, engine: str = "loca
     if progress:
         progress(finished, total_runs, 0)
     it = _dask(todo, workers, address) if engine == "dask" else _local(todo, workers)
-    for (c, a, b), rows in it:
-        path = out / "chunks" / _chunk_name(c, a)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(report.rows_to_csv(rows, cols))
-        os.replace(tmp, path)
-        finished += b - a
-        if progress:
-            progress(finished, total_runs, b - a)
+    try:
+        for (c, a, b), rows in it:
+            path = out / "chunks" / _chunk_name(c, a)
+            tmp = path.with_suffix(".tmp")
+            tmp.write_text(report.rows_to_csv(rows, cols))
+            os.replace(tmp, path)  # atomic: a chunk file is whole or absent, whenever a stop comes
+            finished += b - a
+            if progress:
+                progress(finished, total_runs, b - a)
+    finally:
+        it.close()  # stops the engine's workers now, also on KeyboardInterrupt
     wall = time.perf_counter() - start
     return finish(spec, out, cols, wall, engine)
+
+
+def chunks_finished(spec: SweepSpec, out: Path) -> tuple[int, int]:
+    """(finished, total) chunk files of the sweep in `out`."""
+    names = {p.name for p in (out / "chunks").glob("*.csv")}
+    plan = plan_chunks(spec)
+    return sum(_chunk_name(c, a) in names for c, a, _b in plan), len(plan)
 
 
 def finish(spec: SweepSpec, out: Path, cols: list[str], wall_s: float, engine: str,
