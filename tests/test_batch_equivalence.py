@@ -11,6 +11,7 @@ import pytest
 from rctfc.batch import CRASH_REASONS, make_batch_controller, rig_from_scenarios, run_batch
 from rctfc.closed_loop import run_closed_loop
 from rctfc.control import make_controller
+from rctfc.control.tuning import stated_sensor_options
 from rctfc.study.common import PAPER_MISSION, Float32Link, load_trajectory
 from rctfc.study.montecarlo import draw, perturbed_scenario
 from sim.disturbance import SignalConfig
@@ -100,11 +101,13 @@ def test_batch_matches_scalar_crashes_ground_gusts() -> None:
 @pytest.mark.parametrize("scenario", ["paper_delay", "paper_lag", "paper_noisy"])
 def test_batch_matches_scalar_realism(scenario: str) -> None:
     """Transport delays, motor lag with slew limit, and the scalar sensor model (noise, bias, velocity
-    estimate) per vehicle, as sim.rig.Rig applies them."""
+    estimate) per vehicle, as sim.rig.Rig applies them; the controller told the scenario's sensor specs
+    (tuning=auto: paper_noisy's filters and lowered g_p)."""
     traj = load_trajectory(PAPER_MISSION)
     base = load_scenario(scenario)
     ds = [draw(i, 3) for i in range(2)]
     scs = [perturbed_scenario(base, d, "step") for d in ds]
-    for i, ref, _batch, diff, _k in _fly_both(scs, [d["plant_seed"] for d in ds], "rct", {}, traj):
+    options = stated_sensor_options(base.sensors)
+    for i, ref, _batch, diff, _k in _fly_both(scs, [d["plant_seed"] for d in ds], "rct", options, traj):
         assert diff < TOL_M, f"{scenario} vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
         assert not ref.crashed

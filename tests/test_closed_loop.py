@@ -194,20 +194,29 @@ def test_defaults_fly_the_gusty_scenario_from_the_ground():
     assert off.rms_m[0] > 5 * on.rms_m[0]
 
 
-@pytest.mark.parametrize("name", ["paper_delay", "paper_lag", "paper_mocap"])
-def test_default_is_accurate_and_quiet_on_a_short_stress_run(name):
-    """Issue 12 targets on 16 s of the stress scenarios (in-process, float32 state as over MAVLink):
-    saturated cycles <= 1 %, chatter <= 2x RCT off, 3D RMS <= 0.03 m over t >= 5 s (measured over 30 s:
-    0.013 / 0.009 / 0.009 m, 0 % saturated, chatter 1.0x / 1.4x / 1.0x; paper_lag's ratio of two smooth
-    signals, 1e-4 vs 5e-5, is 1.7x over 16 s and 2.1x over 12 s). The paper preset, for contrast,
-    saturates in paper_delay (a limit cycle held by the rotor limits)."""
-    from rctfc.study.common import PAPER_MISSION, fly, load_trajectory
+# scenario -> (max saturated %, max 3D RMS m) over 16 s; issue 12's targets except gusty, whose 0.03 m the
+# default misses (its gusts alone give 0.031 m with exact sensing; docs/rct_controller.md "Targets")
+STRESS_BOUNDS = {"paper_delay": (1.0, 0.03), "paper_lag": (1.0, 0.03), "paper_mocap": (1.0, 0.03),
+                 "paper_noisy": (1.0, 0.06), "gusty": (2.0, 0.06)}
 
-    sc, traj = load_scenario(name), load_trajectory(PAPER_MISSION)
+
+@pytest.mark.parametrize("name", list(STRESS_BOUNDS))
+def test_default_is_accurate_and_quiet_on_a_short_stress_run(name):
+    """Issue 12 targets on 16 s of the stress scenarios (in-process, float32 state as over MAVLink, the
+    scenario's stated sensor specs given to tuning=auto): saturated cycles, 3D RMS over t >= 5 s as
+    STRESS_BOUNDS, chatter <= 2x RCT off (measured over 16 s: paper_noisy 0.033 m, 0 % saturated, 1.0x;
+    gusty 0.052 m, 0.9 %, 0.95x; before tuning=auto 69 % and 24 % saturated; paper_lag's ratio of two
+    smooth signals, 1e-4 vs 5e-5, is 1.7x over 16 s and 2.1x over 12 s). The paper preset, for contrast,
+    saturates in paper_delay (a limit cycle held by the rotor limits)."""
+    from rctfc.study.common import PAPER_MISSION, ROOT, fly, load_trajectory
+
+    mission = ROOT / "mission" / "gusty_sine.yaml" if name == "gusty" else PAPER_MISSION
+    sc, traj = load_scenario(name), load_trajectory(mission)
     on = fly(sc, "rct", {}, traj, 16.0)
     off = fly(sc, "rct", {"rct_enabled": False}, traj, 16.0)
+    max_sat, max_rms = STRESS_BOUNDS[name]
     assert not on["failed"], on["reason"]
-    assert on["saturated_pct"] <= 1.0 and on["rms_norm_m"] <= 0.03
+    assert on["saturated_pct"] <= max_sat and on["rms_norm_m"] <= max_rms, (on["saturated_pct"], on["rms_norm_m"])
     assert on["cmd_step_rms"] <= 2.0 * off["cmd_step_rms"]
     if name == "paper_delay":
         paper = fly(sc, "rct", {"preset": "paper", "on_unstable": "warn"}, traj, 12.0)

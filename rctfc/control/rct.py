@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import replace
 from typing import Any
 
 from rctfc.control.attitude import AttitudeControl
@@ -28,6 +29,7 @@ from rctfc.control.position import PositionControl
 from rctfc.control.rct_config import RCTConfig
 from rctfc.control.stability import ChannelIssue, LoopModel, check_channels, input_gain_range
 from rctfc.control.state_filter import AttitudeFilter, LowPass
+from rctfc.control.tuning import auto_changes
 from rctfc.errors import InputError
 from rctfc.types import ControlOutput, RefSample, VehicleState
 from rctfc.vehicle import VehicleParams
@@ -48,6 +50,9 @@ class RCTController:
             raise InputError(f"rct: rate_hz must be a number, got {rate_hz!r}") from None
         if not (math.isfinite(rate) and rate > 0.0):
             raise InputError(f"rct: rate_hz must be a finite number > 0 Hz, got {rate_hz!r}")
+        self.auto_tuned = auto_changes(cfg, rate)  # tuning=auto: bandwidths from the stated sensor specs
+        if self.auto_tuned:
+            cfg = replace(cfg, **self.auto_tuned)
         self.config = cfg
         self.nominal = nominal
         self.rate_hz = rate

@@ -22,6 +22,7 @@ RCT_HOLDS = ("zoh", "foh")
 REF_RATE_MODES = ("zero", "filtered", "feedforward")
 XY_MODELS = ("reference", "measured")
 ON_UNSTABLE = ("error", "warn")
+TUNINGS = ("auto", "fixed")
 MIXER_MODES = ("clip", "prioritized")
 STAGES = ("all", "position")
 PRESETS: dict[str, dict[str, Any]] = {
@@ -145,6 +146,20 @@ class RCTConfig:
     model_delay_s: float = _f(
         0.0, "round-trip transport delay (s, sensor + actuator) the RCT filters' input model assumes")
     model_motor_tau_s: float = _f(0.0, "motor lag (s) the RCT filters' input model assumes")
+    tuning: str = _f(
+        "auto",
+        "'auto' (default): with the default preset, filter bandwidths chosen from the stated sensor specs "
+        "(sensor_* options; rctfc/control/tuning.py, rules R1-R3; exact or mocap-grade sensing changes "
+        "nothing); 'fixed': the options exactly as given",
+        TUNINGS,
+    )
+    sensor_pos_std_m: float = _f(0.0, "stated white position noise per sample (m), for tuning=auto")
+    sensor_vel_std_m_s: float = _f(
+        0.0, "stated white velocity noise per sample (m/s) of a measured velocity, for tuning=auto")
+    sensor_vel_estimator_rad_s: float = _f(
+        0.0, "stated bandwidth (rad/s) of the estimator that derives the velocity from the position "
+        "(0 = velocity measured), for tuning=auto")
+    sensor_rate_std_rad_s: float = _f(0.0, "stated white gyro noise per sample (rad/s), for tuning=auto")
     tilt_max_deg: float = _f(35.0, "limit on the desired tilt from u_p1, u_p2 (deg); not in the paper")
     r33_floor: float = _f(0.5, "floor on (1-2q1^2-2q2^2) in eq 13 (cos of 60 deg); not in the paper")
     on_unstable: str = _f(
@@ -214,8 +229,8 @@ class RCTConfig:
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 3 finite numbers > 0)")
         for name in ("vel_err_filter_rad_s", "rate_err_filter_rad_s", "att_filter_rad_s", "cmd_filter_rad_s",
                      "vel_err_estimator_rad_s", "rate_err_estimator_rad_s",
-                     "model_delay_s",
-                     "model_motor_tau_s"):
+                     "model_delay_s", "model_motor_tau_s", "sensor_pos_std_m", "sensor_vel_std_m_s",
+                     "sensor_vel_estimator_rad_s", "sensor_rate_std_rad_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= 1e4):
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 <= x <= 10000)")

@@ -144,7 +144,11 @@ def build(args: argparse.Namespace):
     if args.no_rct and args.controller != "rct":
         raise InputError(f"--no-rct: only applies to --controller rct, not {args.controller}")
     if args.controller == "rct":
+        from rctfc.control.tuning import stated_sensor_options
+
         options.setdefault("stages", rct_stages(args.output))
+        for k, v in stated_sensor_options(scenario.sensors).items():  # the data sheet, for tuning=auto
+            options.setdefault(k, v)
     if args.hover_throttle is not None and not 0.0 < args.hover_throttle < 1.0:
         raise InputError(f"--hover-throttle: must be in (0, 1), got {args.hover_throttle:g}")
     controller = make_controller(args.controller, scenario.nominal, rate, **options)
@@ -156,6 +160,7 @@ def build(args: argparse.Namespace):
         "controller": args.controller, "controller_options": {k: str(v) for k, v in options.items()},
         "rate_hz": rate, "metrics_from_s": metrics_from, "output": args.output, "control_clock": clock,
         "max_error_m": mission.max_error_m,
+        "controller_auto_tuned": {k: str(v) for k, v in getattr(controller, "auto_tuned", {}).items()},
     }
     return mission, scenario, controller, metrics_from, info
 

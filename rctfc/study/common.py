@@ -110,6 +110,10 @@ def fly(
     from rctfc.control import make_controller
 
     rate = int(rate_hz or scenario.control_rate_hz)
+    if name == "rct":  # the sensors' data sheet, for tuning=auto; explicit options win
+        from rctfc.control.tuning import stated_sensor_options
+
+        options = {**stated_sensor_options(scenario.sensors), **options}
     out: dict[str, Any] = {"failed": False, "status": "ok", "reason": None, "warning": None}
     start = time.perf_counter()
     try:

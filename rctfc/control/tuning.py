@@ -1,0 +1,102 @@
+"""Bandwidths chosen from the stated sensor specs: RCTConfig.tuning = 'auto' (issue 12).
+
+A real controller knows its sensors' data sheet, not the plant. The stated specs are RCTConfig's
+`sensor_*` options (the callers fill them from a scenario's `sensors` block, `stated_sensor_options`, or
+`--set` gives them). With the default preset, `tuning='auto'` turns them into filter bandwidths; exact
+sensing (all specs 0) and mocap-grade sensing leave every default as it is. Per control period T:
+
+  (T1) velocity noise per sample, sigma_v (m/s): the stated white velocity noise, plus, for a velocity
+       estimated from the position by the complementary filter w_e^2 s / (s^2 + sqrt2 w_e s + w_e^2)
+       (sim.sensors.VelocityEstimator), its output noise sigma_p sqrt(T w_e^3 / (2 sqrt2)) (the integral
+       of |H|^2 over white position noise of density sigma_p^2 T);
+  (T2) in-band velocity noise sigma_b (m/s): the part of (T1) below W_BAND = 20 rad/s (the attitude
+       loop's band, where no filter can remove it without slowing the position loop): white noise
+       sigma_v sqrt(T W_BAND / pi), the estimator's share F(W_BAND / w_e) of its variance;
+  (R1) k_d,x sigma_v > ACC_NOISE_MAX_M_S2 (the D term's white acceleration noise): low-pass e' and the
+       position loop's outputs (u1, u_p1, u_p2) at W_VEL_RAD_S (vel_err_filter_rad_s, cmd_filter_rad_s);
+  (R2) g_p,x = g_p,y = g_p,x * min(1, SIGMA_B_REF_M_S / sigma_b), at least G_P_MIN_RAD_S: the RCT filter's
+       noise output p Phi e' grows with g, so the x/y compensator's bandwidth falls in proportion to the
+       in-band velocity noise;
+  (R3) k_d,roll sigma_w > ANG_ACC_NOISE_MAX_RAD_S2 (sigma_w: stated rate noise): low-pass e_w at
+       W_RATE_RAD_S (rate_err_filter_rad_s; the RCT's input model carries the filter's lag).
+The thresholds are set so that the rules switch on only where the default saturates (measured on the
+shipped scenarios, docs/rct_controller.md "Targets"): paper, paper_delay, paper_lag (exact state) and
+paper_mocap keep the defaults; paper_noisy gets R1-R3; gusty (white 2 cm/s velocity noise) R1 only.
+An option the caller set to other than its default value is left as set.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+W_BAND_RAD_S = 20.0
+ACC_NOISE_MAX_M_S2 = 0.02
+SIGMA_B_REF_M_S = 0.002
+G_P_MIN_RAD_S = 5.0
+W_VEL_RAD_S = 30.0
+ANG_ACC_NOISE_MAX_RAD_S2 = 0.15
+W_RATE_RAD_S = 100.0
+
+
+def estimator_noise_m_s(pos_std_m: float, w_e_rad_s: float, rate_hz: float) -> float:
+    """(T1) Output noise (m/s) of the velocity estimator of bandwidth w_e fed white position noise."""
+    if pos_std_m <= 0.0 or w_e_rad_s <= 0.0:
+        return 0.0
+    return pos_std_m * math.sqrt(w_e_rad_s**3 / (rate_hz * 2.0 * math.sqrt(2.0)))
+
+
+def _estimator_share(x: float, n: int = 200) -> float:
+    """(T2) Share of the estimator's noise variance below x w_e: int_0^x u^2/(1+u^4) du / (pi / (2 sqrt2))."""
+    h = x / n
+    s = sum((u := (i + 0.5) * h) ** 2 / (1.0 + u**4) for i in range(n)) * h  # midpoint rule
+    return min(1.0, s / (math.pi / (2.0 * math.sqrt(2.0))))
+
+
+def velocity_noise(pos_std_m: float, vel_std_m_s: float, w_e_rad_s: float, rate_hz: float) -> tuple[float, float]:
+    """(sigma_v, sigma_b) in m/s, (T1) and (T2). w_e = 0: the velocity is measured (vel_std_m_s, white)."""
+    white = vel_std_m_s if w_e_rad_s <= 0.0 else 0.0
+    est = estimator_noise_m_s(pos_std_m, w_e_rad_s, rate_hz)
+    sigma_v = math.hypot(white, est)
+    band2 = white * white * min(1.0, W_BAND_RAD_S / (math.pi * rate_hz))
+    if est > 0.0:
+        band2 += est * est * _estimator_share(W_BAND_RAD_S / w_e_rad_s)
+    return sigma_v, math.sqrt(band2)
+
+
+def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
+    """The option changes rules R1-R3 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
+    from rctfc.control.rct_config import RCTConfig
+
+    if cfg.tuning != "auto" or cfg.preset != "default":
+        return {}
+    d = RCTConfig()
+    sigma_v, sigma_b = velocity_noise(cfg.sensor_pos_std_m, cfg.sensor_vel_std_m_s, cfg.sensor_vel_estimator_rad_s,
+                                      rate_hz)
+    _, kd_pos = cfg.position_gains()
+    _, kd_att = cfg.attitude_gains()
+    out: dict[str, Any] = {}
+    if kd_pos[0] * sigma_v > ACC_NOISE_MAX_M_S2:  # R1
+        if cfg.vel_err_filter_rad_s == d.vel_err_filter_rad_s:
+            out["vel_err_filter_rad_s"] = W_VEL_RAD_S
+        if cfg.cmd_filter_rad_s == d.cmd_filter_rad_s:
+            out["cmd_filter_rad_s"] = W_VEL_RAD_S
+    if sigma_b > SIGMA_B_REF_M_S and cfg.g_p == d.g_p:  # R2
+        g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b)
+        out["g_p"] = (g, g, cfg.g_p[2])
+    if kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2:  # R3
+        if cfg.rate_err_filter_rad_s == d.rate_err_filter_rad_s:
+            out["rate_err_filter_rad_s"] = W_RATE_RAD_S
+    return out
+
+
+def stated_sensor_options(sensors: Any) -> dict[str, float]:
+    """RCTConfig's sensor_* options from a scenario's sensor block (sim.sensors.SensorNoiseConfig): what the
+    controller is told about its sensors (the data sheet), never the plant."""
+    estimated = getattr(sensors, "vel_source", "measured") == "estimated"
+    return {
+        "sensor_pos_std_m": float(sensors.pos_std_m),
+        "sensor_vel_std_m_s": 0.0 if estimated else float(sensors.vel_std_m_s),
+        "sensor_vel_estimator_rad_s": float(sensors.estimator_bandwidth_rad_s) if estimated else 0.0,
+        "sensor_rate_std_rad_s": float(sensors.rate_std_rad_s),
+    }

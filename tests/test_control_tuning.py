@@ -1,0 +1,72 @@
+"""tuning=auto (rctfc/control/tuning.py): bandwidths from the stated sensor specs, never the plant."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+
+from rctfc.control import make_controller
+from rctfc.control.tuning import estimator_noise_m_s, stated_sensor_options, velocity_noise
+from rctfc.errors import InputError
+from sim.scenario import load_scenario
+from sim.sensors import VelocityEstimator
+
+
+def _specs(name: str) -> tuple:
+    sc = load_scenario(name)
+    return sc, stated_sensor_options(sc.sensors)
+
+
+@pytest.mark.parametrize("name", ["paper", "paper_mocap", "paper_delay", "paper_lag", "nominal"])
+def test_exact_and_mocap_grade_sensing_keep_every_default(name):
+    sc, specs = _specs(name)
+    c = make_controller("rct", sc.nominal, 1000, **specs)
+    assert c.auto_tuned == {}
+    assert c.config.g_p == (50.0, 50.0, 50.0) and c.config.vel_err_filter_rad_s == 0.0
+
+
+def test_paper_noisy_specs_lower_the_velocity_path_and_filter_the_gyro():
+    sc, specs = _specs("paper_noisy")
+    assert specs["sensor_vel_estimator_rad_s"] == 20.0 and specs["sensor_vel_std_m_s"] == 0.0
+    c = make_controller("rct", sc.nominal, 1000, **specs)
+    assert set(c.auto_tuned) == {"vel_err_filter_rad_s", "cmd_filter_rad_s", "g_p", "rate_err_filter_rad_s"}
+    g = c.config.g_p
+    assert 5.0 <= g[0] == g[1] < 20.0 and g[2] == 50.0  # R2: in proportion to the in-band noise
+    assert [f.g for f in c.position.filters] == list(g)  # the stages really use the tuned bandwidths
+    assert c.attitude._e_w_lpf.w_rad_s == 100.0 and c.position._e_rate_lpf.w_rad_s == 30.0
+
+
+def test_gusty_white_velocity_noise_filters_without_lowering_g_p():
+    sc, specs = _specs("gusty")
+    c = make_controller("rct", sc.nominal, 1000, **specs)
+    assert c.auto_tuned == {"vel_err_filter_rad_s": 30.0, "cmd_filter_rad_s": 30.0}
+
+
+def test_explicit_options_fixed_tuning_and_the_paper_preset_win():
+    sc, specs = _specs("paper_noisy")
+    c = make_controller("rct", sc.nominal, 1000, **specs, g_p=(30.0, 30.0, 50.0), rate_err_filter_rad_s=60.0)
+    assert c.config.g_p == (30.0, 30.0, 50.0) and c.config.rate_err_filter_rad_s == 60.0
+    assert c.config.vel_err_filter_rad_s == 30.0
+    assert make_controller("rct", sc.nominal, 1000, **specs, tuning="fixed").auto_tuned == {}
+    assert make_controller("rct", sc.nominal, 1000, **specs, preset="paper").auto_tuned == {}
+
+
+def test_bad_sensor_specs_are_refused_in_one_line():
+    nominal = load_scenario("paper").nominal
+    with pytest.raises(InputError, match="sensor_pos_std_m"):
+        make_controller("rct", nominal, 1000, sensor_pos_std_m=-0.01)
+    with pytest.raises(InputError, match="tuning"):
+        make_controller("rct", nominal, 1000, tuning="magic")
+
+
+def test_estimator_noise_formula_matches_the_simulated_estimator():
+    """(T1) against sim.sensors.VelocityEstimator fed white position noise at rest (20 s at 1 kHz)."""
+    est, rng = VelocityEstimator(20.0, 1000.0), random.Random(3)
+    vs = [est.update((rng.gauss(0.0, 0.01), 0.0, 0.0), (0.0, 0.0, 0.0))[0] for _ in range(20000)]
+    tail = vs[2000:]
+    std = math.sqrt(sum(v * v for v in tail) / len(tail))
+    assert std == pytest.approx(estimator_noise_m_s(0.01, 20.0, 1000.0), rel=0.1)
+    sigma_v, sigma_b = velocity_noise(0.0, 0.02, 0.0, 1000.0)  # white: the band's share of the variance
+    assert sigma_v == 0.02 and sigma_b == pytest.approx(0.02 * math.sqrt(20.0 / (math.pi * 1000.0)))
