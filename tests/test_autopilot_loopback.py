@@ -41,5 +41,8 @@ def test_paper_sine_in_every_profile_on_realistic_telemetry(tmp_path, autopilot,
               f"{clock['late_ticks']} late ticks, {clock['stale_cycles']} stale")
     assert s["tracking"]["rms_norm_m"] < bound, (s["tracking"], health)
     assert r.true_tracking is not None and r.true_tracking["rms_norm_m"] < bound, (r.true_tracking, health)
+    # The hand-over (LAND in the air) keeps the hold setpoint streaming at the control rate until confirmed:
+    # the first 20 ms receive window always holds a tick at >= 100 Hz (node/fixed_loop.py, _handover_pump).
+    assert s["handover"].startswith("confirmed") and s["handover_cycles"] >= 1, (s["handover"], s["handover_cycles"])
     if output in ("attitude", "rates"):
         assert any("hover throttle" in e for e in s["events"])  # read from MPC_THR_HOVER / MOT_THST_HOVER

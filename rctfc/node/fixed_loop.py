@@ -18,7 +18,8 @@ No fresh state (none within `Propagator.max_dt_s`): the last setpoint is held fo
 the stream stops, so that the autopilot's own offboard-loss failsafe acts (PX4 COM_OF_LOSS_T, ArduPilot
 GUID_TIMEOUT) instead of a rotor command held blind; after `--lost-timeout` the node gives up (exit 3).
 Commands in the loop are sent without blocking (the COMMAND_ACK is awaited between cycles), so the
-setpoint stream never pauses. The node's finish() hands the vehicle over (LAND, or disarm on the ground).
+setpoint stream never pauses. The node's finish() hands the vehicle over (LAND, or disarm on the ground),
+streaming the hold setpoint at the control rate until the autopilot confirms (_handover_pump).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from rctfc.errors import FlightError, LinkError
 from rctfc.node.clock import ControlClock, Propagator, VehicleClock
 from rctfc.node.safety import Limits, SafetyMonitor
 from rctfc.node.vehicle_info import PreflightError
+from rctfc.types import RefSample
 
 MSG_ATTITUDE_QUATERNION = 31
 MSG_LOCAL_POSITION_NED = 32
@@ -84,6 +86,7 @@ class FixedRateLoop:
         self._cmd: _Command | None = None
         self._mission_counts: tuple[float, dict[int, int]] | None = None
         self._ts1_sent: set[int] = set()
+        node.handover_pump = self._handover_pump  # hold setpoints at this clock's rate during the hand-over
 
     # ------------------------------------------------------------------------------ helpers
     def _say(self, text: str, warn: bool = False) -> None:
@@ -141,6 +144,38 @@ class FixedRateLoop:
                 c.result = m.result
         else:
             self.node._on_other(m)
+
+    def _handover_pump(self, timeout_s: float) -> None:
+        """The node's hand-over (OffboardNode._hand_over) on this clock: receive, and at the control rate send
+        the hold setpoint (the node's _hold_ref, at rest) from the propagated state, so the stream does not
+        pause while the land mode or the disarm is confirmed. No fresh state: nothing is sent (no blind
+        command; the autopilot's offboard-loss failsafe acts, as in the mission)."""
+        node = self.node
+        if node._hold_ref is None and self.phase == "mission":  # this clock keeps its own phase, not node.phase
+            ref = node.trajectory.sample(min(node.t_rel_s, node.duration_s))
+            node._hold_ref = RefSample(ref.pos, yaw=ref.yaw)
+        end = time.monotonic() + timeout_s
+        while True:
+            now = time.monotonic()
+            for m in node.link.recv(max(0.0, min(end - now, self.clock.wait_s(now))), 0.0):
+                if m.get_type() == "COMMAND_ACK":
+                    node._on_other(m)  # the hand-over waits on node.acks
+                else:
+                    self._on_message(m, time.monotonic())
+                if m.id in (MSG_ATTITUDE_QUATERNION, MSG_LOCAL_POSITION_NED):
+                    node._last_ms = m.time_boot_ms  # the vehicle is talking (_hand_over's silence check)
+            now = time.monotonic()
+            if self.clock.due(now) and node._hold_ref is not None:
+                t_v = self.vclock.to_vehicle_s(now)
+                state = self.prop.state_at(t_v, now) if t_v is not None else None
+                if state is not None:
+                    out = node.output.update(state, node._hold_ref)
+                    node._cached = node.output.encode(node.link.mav, node.target_system, int(t_v * 1000.0))
+                    node.link.send(node._cached)
+                    node.hold_cycles += 1
+                    self.prop.set_thrust(out.thrust_n)
+            if now >= end:
+                return
 
     # ------------------------------------------------------------------------------ checks
     def measured_rates(self, window_s: float) -> dict[int, float]:

@@ -124,6 +124,9 @@ class OffboardNode:
         self._hold_ref: RefSample | None = None
         self._stream_cycles = 0
         self.hold_cycles = 0  # setpoints while handing over at the end
+        # Receives (and keeps the hold setpoints going) while handing over; the fixed-rate clock (fixed_loop.py)
+        # puts its own here, since its telemetry is not paired and pump() would send no setpoint.
+        self.handover_pump = self.pump
         self._stream_row = None  # the last control cycle before OFFBOARD (becomes the mission's first)
         self._att = None
         self._last_ms = -1
@@ -510,7 +513,7 @@ class OffboardNode:
                 sends += 1
                 next_send = now + self.cfg.handover_retry_s
             seen = (self.heartbeats, len(self.acks), self._last_ms)
-            self.pump(0.02)
+            self.handover_pump(0.02)
             if (self.heartbeats, len(self.acks), self._last_ms) != seen:
                 last_rx = time.monotonic()
 
