@@ -101,3 +101,45 @@ def test_a_clock_estimate_running_ahead_does_not_make_fresh_samples_stale():
     s = p.state_at(10.5, now_s=100.01)  # but it arrived 10 ms ago: at most 60 ms of propagation
     assert s is not None and s.pos_ned_m[0] == pytest.approx(0.06)
     assert p.state_at(10.5, now_s=100.3) is None  # really old by the local clock as well
+
+
+def test_a_sample_stamped_ahead_goes_stale_by_its_arrival():
+    # One sample stamped 990 s ahead: newer samples (smaller stamps) cannot replace it; by the local clock
+    # it is stale after max_dt_s instead of being served, unpropagated, as fresh forever.
+    p = Propagator(mass_kg=2.0, max_dt_s=0.2)
+    p.on_attitude(1000.0, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), arrival_s=0.0)
+    p.on_position(1000.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), arrival_s=0.0)
+    p.on_position(10.0, (5.0, 0.0, 0.0), (0.0, 0.0, 0.0), arrival_s=0.1)  # older stamp: ignored
+    assert p.state_at(10.1, now_s=0.1) is not None
+    assert p.state_at(10.5, now_s=0.5) is None
+
+
+def test_fixed_clock_refuses_implausible_state_samples():
+    """The fixed clock's gate before the vehicle clock and the propagator (node/fixed_loop.py): a stamp far
+    ahead of the vehicle clock or a non-finite value is refused and counted; a normal sample is used."""
+    from conftest import ROOT
+
+    from rctfc.link import open_link
+    from rctfc.mission import load_mission
+    from rctfc.node.fixed_loop import FixedRateLoop
+    from rctfc.node.offboard import NodeConfig, OffboardNode
+
+    trajectory = load_mission(str(ROOT / "mission/hover.yaml")).trajectory
+    node = OffboardNode(NodeConfig(), controller=None, trajectory=trajectory, output=object())
+    node.link = open_link("udpin:127.0.0.1:0")
+    try:
+        loop = FixedRateLoop(node, 100.0, 2.0, quiet=True)
+        mav = node.link.mav
+        ok = mav.attitude_quaternion_encode(10_000, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        ok.time_boot_ms = 10_000
+        loop._on_message(ok, now=100.0)
+        assert loop.prop.att is not None and loop.vclock.to_vehicle_s(100.0) == pytest.approx(10.0)
+        ahead = mav.attitude_quaternion_encode(990_000, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # +980 s
+        nan = mav.local_position_ned_encode(10_010, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0)
+        loop._on_message(ahead, now=100.01)
+        loop._on_message(nan, now=100.01)
+        assert loop.prop.att.t_s == pytest.approx(10.0) and loop.prop.pos is None
+        assert node.link.counters.implausible == 2 and loop.vclock.to_vehicle_s(100.0) == pytest.approx(10.0)
+        assert sum("implausible" in e for e in node.events) == 2
+    finally:
+        node.link.close()

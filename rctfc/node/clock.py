@@ -15,7 +15,8 @@ clock; each cycle it takes the newest sample of each kind and brings them to the
   `max_dt_s`; older samples make the state stale, reported by the node. A sample's age is also bounded by
   its local time since arrival plus MAX_PROPAGATION_LATENCY_S: a vehicle clock estimate that runs ahead
   (a simulator falling behind real time, TIMESYNC catching up) then neither over-propagates nor makes
-  fresh samples look stale.
+  fresh samples look stale; a sample that arrived more than `max_dt_s` ago is stale whatever its stamp
+  (a stamp ahead of the vehicle's time, which newer samples cannot replace, would otherwise freeze it).
 - `ControlClock` says when the next cycle is due (phase kept, never more than one cycle behind).
 """
 
@@ -149,6 +150,9 @@ class Propagator:
         att, pos = self.att, self.pos
         if att is None or pos is None:
             return None
+        if now_s is not None and any(x.arrival_s is not None and now_s - x.arrival_s > self.max_dt_s
+                                     for x in (att, pos)):
+            return None  # nothing new has come for max_dt_s, whatever its stamp says (a stamp ahead of time)
         dt_a, dt_p = self._dt(att, t_s, now_s), self._dt(pos, t_s, now_s)
         if dt_a > self.max_dt_s or dt_p > self.max_dt_s:
             return None

@@ -45,6 +45,7 @@ COMMAND_RETRY_S = 0.5
 TIMESYNC_PERIOD_S = 0.25  # a clock that drifts (a loaded simulator) is followed within about a second
 PREFLIGHT_S = 0.5  # stream rates are measured over this much pre-stream before anything is armed
 MODE_RETRY_RESULTS = (1, 2)  # MAV_RESULT_TEMPORARILY_REJECTED, MAV_RESULT_DENIED
+MAX_STAMP_AHEAD_S = 2.0  # a state stamped further ahead of the vehicle clock estimate is refused
 PREFLIGHT_MIN_S = 0.2  # ... and never less, even with --prestream 0
 
 
@@ -122,8 +123,30 @@ class FixedRateLoop:
         c.next_s = now + COMMAND_RETRY_S
 
     # ------------------------------------------------------------------------------ messages
+    def _plausible(self, m, now: float) -> bool:
+        """A state sample is used only with finite values and a stamp at most MAX_STAMP_AHEAD_S ahead of the
+        vehicle clock estimate (a jump no clock makes; the propagator could not replace it). Refused ones are
+        counted as `implausible` on the link, the first three noted in the events."""
+        t = m.time_boot_ms * 1e-3
+        t_v = self.vclock.to_vehicle_s(now)
+        if m.id == MSG_ATTITUDE_QUATERNION:
+            values = (m.q1, m.q2, m.q3, m.q4, m.rollspeed, m.pitchspeed, m.yawspeed)
+        else:
+            values = (m.x, m.y, m.z, m.vx, m.vy, m.vz)
+        if all(math.isfinite(v) for v in values) and (t_v is None or t - t_v <= MAX_STAMP_AHEAD_S):
+            return True
+        counters = self.node.link.counters
+        counters.implausible += 1
+        if counters.implausible <= 3:
+            why = "non-finite values" if t_v is None or t - t_v <= MAX_STAMP_AHEAD_S else \
+                f"stamp {t - t_v:.3f} s ahead of the vehicle clock"
+            self._say(f"implausible {m.get_type()} at {m.time_boot_ms} ms ({why}): refused", warn=True)
+        return False
+
     def _on_message(self, m, now: float) -> None:
         mid = m.id
+        if mid in (MSG_ATTITUDE_QUATERNION, MSG_LOCAL_POSITION_NED) and not self._plausible(m, now):
+            return
         if mid == MSG_ATTITUDE_QUATERNION:
             t = m.time_boot_ms * 1e-3
             self.vclock.on_stamp(t, now)
