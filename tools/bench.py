@@ -12,6 +12,11 @@
 - peak_rss_mb: peak resident memory of this process and of the child processes
 - batch: the batched RCT closed loop (tools/bench_batch.py): vehicle-steps/s for N = 100 .. 100,000,
   memory per vehicle, two processes of 5,000 vehicles, the scalar loop beside it, the machine's load
+- rotorpy_batched: RotorPy's BatchedMultirotor at N = 1,000 and 10,000 (tools/bench_rotorpy_batched.py),
+  run by RotorPy's own venv (--rotorpy-python, default venv-rotorpy/bin/python in the repo, or the
+  RCTFC_ROTORPY_PYTHON environment variable); skipped, with the reason in the output, when absent
+
+The parts run one after the other. About 8-10 minutes on an idle 2-core machine (--quick: about 2).
 """
 
 from __future__ import annotations
@@ -137,12 +142,27 @@ def lockstep_rct(duration_s: float) -> tuple[float, float]:
     return cycles / wall, duration_s / wall
 
 
+def rotorpy_batched(python: str, sizes: str, vehicle_steps: int) -> dict[str, object]:
+    """tools/bench_rotorpy_batched.py under RotorPy's venv, or why it was skipped."""
+    exe = Path(python) if Path(python).is_absolute() else ROOT / python
+    if not exe.exists():
+        return {"skipped": f"no RotorPy venv python at {python} (see tools/bench_rotorpy_batched.py)"}
+    p = subprocess.run([str(exe), str(ROOT / "tools" / "bench_rotorpy_batched.py"), "--json", "--sizes", sizes,
+                        "--vehicle-steps", str(vehicle_steps)], capture_output=True, text=True, cwd=ROOT)
+    if p.returncode:
+        last = (p.stderr.strip().splitlines() or ["no output"])[-1]
+        return {"skipped": f"tools/bench_rotorpy_batched.py failed ({p.returncode}): {last}"}
+    return json.loads(p.stdout)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="fewer steps (a smoke run)")
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     ap.add_argument("--no-batch", action="store_true", help="skip the batched closed loop (tools/bench_batch.py)")
+    ap.add_argument("--rotorpy-python", default=os.environ.get("RCTFC_ROTORPY_PYTHON", "venv-rotorpy/bin/python"),
+                    metavar="PATH", help="python of a venv with rotorpy and torch (relative: to the repo)")
     a = ap.parse_args()
     r = a.repeats
     q = a.quick
@@ -163,6 +183,8 @@ def main() -> int:
         out = subprocess.run([sys.executable, str(ROOT / "tools" / "bench_batch.py"), "--json", "--sizes", sizes],
                              check=True, capture_output=True, text=True, cwd=ROOT).stdout
         res["batch"] = json.loads(out)
+    res["rotorpy_batched"] = rotorpy_batched(a.rotorpy_python, "1000" if q else "1000,10000",
+                                             20_000 if q else 200_000)
     res["peak_rss_mb_self"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     res["peak_rss_mb_children"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     res["machine"] = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
@@ -170,7 +192,7 @@ def main() -> int:
         print(json.dumps(res, indent=2))
         return 0
     for k, v in res.items():
-        if k == "batch":
+        if k in ("batch", "rotorpy_batched"):
             continue
         print(f"{k:28s} {v:.1f}" if isinstance(v, float) else f"{k:28s} {v}")
     if "batch" in res:
@@ -180,6 +202,15 @@ def main() -> int:
                   f"{s['vehicle_steps_per_wall_s']:12,.0f} /wall-s  {s['bytes_per_vehicle'] / 1024:.1f} KiB/vehicle")
         print(f"batch 2 x 5000 processes     {b['two_processes_n10000']['vehicle_steps_per_wall_s']:,.0f} "  # type: ignore[index]
               "vehicle-steps/wall-s")
+        print(f"batch scalar loop            {b['scalar_loop']['vehicle_steps_per_cpu_s']:,.0f} steps/CPU-s")  # type: ignore[index]
+        print(f"batch machine                {b['machine']}")  # type: ignore[index]
+    rp = res["rotorpy_batched"]
+    if "skipped" in rp:  # type: ignore[operator]
+        print(f"rotorpy batched: skipped: {rp['skipped']}")  # type: ignore[index]
+    else:
+        for row in rp["rows"]:  # type: ignore[index]
+            print(f"rotorpy N={row['n']:<7d} {row['vehicle_steps_per_wall_s']:12,.0f} vehicle-steps/wall-s "
+                  f"{row['vehicle_steps_per_cpu_s']:12,.0f} /CPU-s ({row['torch_threads']} torch threads)")
     return 0
 
 
