@@ -1,4 +1,5 @@
-"""Studies on the in-process closed loop: the paper's claim, a short Monte Carlo, the rate study."""
+"""Studies: the paper's claim on the in-process loop, the reference draws, and the rate study as a sweep
+(sweeps/ratestudy.yaml through rctfc sweep, at 250 Hz)."""
 
 from __future__ import annotations
 
@@ -7,16 +8,18 @@ import math
 from pathlib import Path
 
 import pytest
+import yaml
 
-from rctfc.errors import InputError
 from rctfc.study.common import PAPER_MISSION, fly, load_trajectory
-from rctfc.study.montecarlo import FACTOR_HI, FACTOR_LO, RAMP_S, draw, perturbed_scenario, run_monte_carlo, summarize
-from rctfc.study.montecarlo import write_outputs as write_mc
-from rctfc.study.ratestudy import VARIANTS, flight_verdict, run_rate_study
-from rctfc.study.ratestudy import write_outputs as write_rs
+from rctfc.study.montecarlo import FACTOR_HI, FACTOR_LO, RAMP_S, draw, perturbed_scenario
+from rctfc.study.ratestudy import EQ16, PAPER, flight_verdict, recommended_g_tau, stability_issues
+from rctfc.sweep import report
+from rctfc.sweep.engine import run_sweep
+from rctfc.sweep.spec import parse_spec
 from sim.scenario import UNCERTAIN_PARAMS, load_scenario
 
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+ROOT = Path(__file__).resolve().parents[1]
+
 
 
 def test_paper_claim_rct_on_beats_rct_off_by_a_wide_margin() -> None:
@@ -64,38 +67,6 @@ def test_float32_link_rounds_as_mavlink_does() -> None:
     assert got.pos_ned_m != state.pos_ned_m  # really rounded
 
 
-@pytest.fixture(scope="module")
-def short_mc() -> dict:
-    return run_monte_carlo(n=3, seed=7, controllers=("rct", "rct_off"), duration_s=6.0, processes=2)
-
-
-def test_monte_carlo_structure(short_mc: dict) -> None:
-    r = short_mc
-    assert set(r["summary"]) == {"rct", "rct_off"}
-    for key, runs in r["runs"].items():
-        assert [x["run"] for x in runs] == [0, 1, 2]
-        for x in runs:
-            assert x["failed"] is False and x["status"] == "ok"
-            assert len(x["rms_m"]) == 3 and all(v > 0.0 and math.isfinite(v) for v in x["rms_m"])
-            assert x["rms_norm_m"] == pytest.approx(math.sqrt(sum(v * v for v in x["rms_m"])))
-        s = r["summary"][key]
-        norms = sorted(x["rms_norm_m"] for x in runs)
-        assert s["runs"] == 3 and s["failures"] == 0
-        assert s["rms_norm_m"]["median"] == pytest.approx(norms[1])
-        assert s["rms_norm_m"]["worst"] == pytest.approx(norms[-1])
-    # paired comparison: RCT on beats RCT off on every random plant
-    for on, off in zip(r["runs"]["rct"], r["runs"]["rct_off"], strict=True):
-        assert on["rms_norm_m"] < off["rms_norm_m"]
-    assert len(r["draws"]) == 3 and r["config"]["processes"] == 2
-
-
-def test_monte_carlo_is_reproducible_in_and_out_of_the_pool(short_mc: dict) -> None:
-    again = run_monte_carlo(n=3, seed=7, controllers=("rct", "rct_off"), duration_s=6.0, processes=1)
-    for key in ("rct", "rct_off"):
-        assert [x["rms_m"] for x in again["runs"][key]] == [x["rms_m"] for x in short_mc["runs"][key]]
-    assert again["draws"] == short_mc["draws"]
-
-
 def test_draws_are_independent_seeded_and_in_range() -> None:
     draws = [draw(i, 0) for i in range(20)]
     assert draw(3, 0) == draws[3] and draw(3, 1) != draws[3]
@@ -126,61 +97,35 @@ def test_perturbed_scenario_scales_the_true_plant_and_shifts_phases() -> None:
     assert dist.force(RAMP_S + 1.0)[2] == pytest.approx(math.sin(RAMP_S + 1.0 + ph))  # amplitude 1 N in z
 
 
-def test_failures_count_as_infinite_in_the_summary() -> None:
-    ok = {"failed": False, "status": "ok", "rms_m": [0.1, 0.1, 0.1], "rms_norm_m": 0.2, "max_norm_m": 0.3,
-          "att_err_rms_deg": 1.0, "saturation_s": 0.0}
-    bad = {"failed": True, "status": "crashed", "reason": "tilt", "saturation_s": 1.0}
-    s = summarize([ok, dict(ok, rms_norm_m=0.4), bad])
-    assert s["failures"] == 1 and s["failures_by_status"] == {"crashed": 1}
-    assert s["rms_norm_m"]["median"] == pytest.approx(0.4) and s["rms_norm_m"]["worst"] is None
-    assert s["worst_flown_rms_norm_m"] == pytest.approx(0.4) and s["worst_run"] == 2
-
-
-def test_monte_carlo_outputs(short_mc: dict, tmp_path: Path) -> None:
-    paths = write_mc(short_mc, tmp_path)
-    assert [p.name for p in paths] == ["montecarlo.json", "montecarlo.md", "montecarlo_hist.png"]
-    data = json.loads(paths[0].read_text())
-    assert data["summary"]["rct"]["runs"] == 3
-    md = paths[1].read_text()
-    assert "| RCT | 3 | 0 |" in md and "| RCT off | 3 | 0 |" in md
-    assert paths[2].read_bytes()[:8] == PNG_SIGNATURE
-
-
-def test_bad_study_input() -> None:
-    with pytest.raises(InputError, match="unknown"):
-        run_monte_carlo(n=1, controllers=("nope",), duration_s=6.0, processes=1)
-    with pytest.raises(InputError, match="duration"):
-        run_monte_carlo(n=1, controllers=("rct",), duration_s=2.0, processes=1)
-    with pytest.raises(InputError, match="divide"):
-        run_rate_study(rates=(300,), duration_s=6.0, processes=1)
-
-
-def test_rate_study_at_250_hz(tmp_path: Path) -> None:
-    """At 250 Hz the paper's g_tau = 500 fails the controller's discrete stability check for the eq 16 form
-    (g T = 2 > 1.37, docs/DESIGN.md#d9-rate-and-delay); the g_tau it recommends passes it and flies the paper
-    scenario far better
-    than RCT off. (What the paper's gains do in the nonlinear loop is the study's finding, not asserted.)"""
-    r = run_rate_study(rates=(250,), duration_s=6.0, processes=2)
-    rows = {row["variant"]: row for row in r["rows"]}
-    assert set(rows) == {v[0] for v in VARIANTS}
+def test_rate_study_sweep_at_250_hz(tmp_path: Path) -> None:
+    """sweeps/ratestudy.yaml at 250 Hz, 6 s: the paper's g_tau = 500 fails the controller's discrete
+    stability check for the eq 16 form (g T = 2 > 1.37, docs/DESIGN.md#d9-rate-and-delay); the g_tau it
+    recommends passes it and flies the paper scenario far better than RCT off, as do the defaults. (What
+    the paper's gains do in the nonlinear loop is the study's finding, not asserted.)"""
+    spec_path = ROOT / "sweeps" / "ratestudy.yaml"
+    doc = yaml.safe_load(spec_path.read_text())
+    doc["control_rate_hz"] = [250]
+    text = yaml.safe_dump(doc, sort_keys=False)
+    spec = parse_spec(text, "ratestudy.yaml", spec_path.parent).with_overrides(duration_s=6.0)
+    run_sweep(spec, tmp_path / "rs", text, workers=2)
+    rows = {r["controller"]: r for r in report.read_csv(tmp_path / "rs" / "runs.csv")}
+    assert set(rows) == {c["label"] for c in doc["controllers"]}
+    assert all(int(r["rate_hz"]) == 250 for r in rows.values())
     off = rows["RCT off"]
-    assert not off["failed"] and not off["rct"]
-    shipped = rows["defaults"]
-    assert shipped["predicted_stable"] and not shipped["failed"] and shipped["rms_norm_m"] < off["rms_norm_m"] / 5.0
-    for filters in ("paper preset", "eq 16"):
-        paper, rec = rows[f"{filters}, paper g_tau"], rows[f"{filters}, recommended g_tau"]
-        assert paper["g_tau"] == [500.0, 500.0, 100.0]
-        assert rec["predicted_stable"] and not rec["failed"], rec["reason"]
-        assert rec["rms_norm_m"] < off["rms_norm_m"] / 5.0
-        if not paper["predicted_stable"]:
-            assert rec["g_tau"][0] < 500.0 and rec["g_tau"][1] < 500.0
-    eq16 = rows["eq 16, paper g_tau"]
-    assert not eq16["predicted_stable"] and any("g_tau[x]" in s for s in eq16["predicted_issues"])
-    assert rows["eq 16, recommended g_tau"]["options"]["rct_form"] == "error"
-    paths = write_rs(r, tmp_path)
-    md = paths[1].read_text()
-    assert "| 250 | eq 16, paper g_tau | 500, 500, 100 | unstable |" in md
-    assert paths[2].read_bytes()[:8] == PNG_SIGNATURE
+    assert off["status"] == "ok", off["reason"]
+    for label in ("defaults", "paper preset recommended g_tau", "eq 16 recommended g_tau"):
+        assert rows[label]["status"] == "ok", (label, rows[label]["reason"])
+        assert float(rows[label]["rms_norm_m"]) < float(off["rms_norm_m"]) / 5.0, label
+    nominal = load_scenario("paper").nominal
+    eq16 = stability_issues(nominal, 250, **EQ16, g_tau=(500.0, 500.0, 100.0))
+    assert any(i.channel == "g_tau[x]" for i in eq16)
+    assert not stability_issues(nominal, 250)  # the defaults: predicted stable
+    for base in (PAPER, EQ16):
+        rec = recommended_g_tau(nominal, 250, (500.0, 500.0, 100.0), **base)
+        assert not stability_issues(nominal, 250, **base, g_tau=rec)
+    summary = json.loads((tmp_path / "rs" / "summary.json").read_text())
+    assert len(summary["cells"]) == 6
+    assert (tmp_path / "rs" / "summary.md").read_text().count("|") > 20
 
 
 def test_verdict_flags_chatter() -> None:

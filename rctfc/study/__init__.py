@@ -1,2 +1,3 @@
-"""Offline studies on the in-process closed loop: Monte Carlo over plant parameters (montecarlo.py) and
-control rate vs RCT gains (ratestudy.py). Figures need matplotlib (the optional extra `plot`)."""
+"""Helpers of the studies, which are sweeps (sweeps/paper_mc.yaml, sweeps/ratestudy.yaml via rctfc.sweep):
+one in-process scalar flight with metrics (common.py), the scalar reference draws (montecarlo.py), the
+controller's stability verdict per rate and the recommended g_tau (ratestudy.py)."""

@@ -13,7 +13,6 @@ import math
 import struct
 import time
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,39 +26,6 @@ PAPER_MISSION = ROOT / "mission" / "paper_sine.yaml"
 METRICS_FROM_S = 5.0  # docs/DESIGN.md#the-paper-scenario: metrics over t >= 5 s
 DIVERGED_M = STUDY_MAX_ERROR_M  # max position error norm (m) beyond which a flight counts as diverged
 MAX_RMS_M = STUDY_MAX_RMS_M  # RMS position error norm (m) beyond which a flight counts as failed
-
-
-@dataclass(frozen=True)
-class ControllerSpec:
-    """A compared controller: registry name, options for make_controller, legend label."""
-
-    key: str
-    name: str
-    options: dict[str, Any] = field(default_factory=dict)
-    label: str = ""
-
-
-CONTROLLER_SPECS: dict[str, ControllerSpec] = {
-    "rct": ControllerSpec("rct", "rct", {}, "RCT"),
-    "rct_off": ControllerSpec("rct_off", "rct", {"rct_enabled": False}, "RCT off"),
-    "pid": ControllerSpec("pid", "pid", {}, "PID"),
-    "se3": ControllerSpec("se3", "se3", {}, "SE(3)"),
-}
-
-
-def controller_spec(key: str) -> ControllerSpec:
-    if key not in CONTROLLER_SPECS:
-        raise InputError(f"controller {key!r} unknown (allowed: {', '.join(CONTROLLER_SPECS)})")
-    return CONTROLLER_SPECS[key]
-
-
-def check_available(keys: tuple[str, ...], nominal: Any, rate_hz: float) -> None:
-    """Raise InputError now (in the parent) if a controller cannot be built, rather than in every worker."""
-    from rctfc.control import make_controller
-
-    for key in keys:
-        spec = controller_spec(key)
-        make_controller(spec.name, nominal, rate_hz, **spec.options)
 
 
 def load_trajectory(mission: str | Path):  # noqa: ANN201
@@ -172,61 +138,4 @@ def _step_rms(cmd: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.diff(cmd, axis=0) ** 2)))
 
 
-def finite_or_none(x: float) -> float | None:
-    """JSON has no inf/nan: failed statistics are written as null."""
-    return float(x) if x is not None and math.isfinite(x) else None
-
-
-def jsonable(obj: Any) -> Any:
-    """A copy with every non-finite float replaced by None (JSON has no inf or nan)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [jsonable(v) for v in obj]
-    return obj
-
-
-def fmt(x: float | None, digits: int = 4) -> str:
-    """Markdown cell: a number, or 'fail' for a statistic that includes failed runs."""
-    if x is None or not math.isfinite(x):
-        return "fail"
-    return f"{x:.{digits}f}"
-
-
-def write_study_outputs(result: dict[str, Any], out_dir: str | Path, stem: str, markdown_text: str,
-                        figure, figure_name: str) -> list[Path]:
-    """JSON (everything), Markdown (the table) and, if matplotlib is installed, the figure PNG.
-
-    `figure(result, path) -> Path` draws it; a missing matplotlib (InputError) leaves the tables only."""
-    import json
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"{stem}.json", out / f"{stem}.md"]
-    paths[0].write_text(json.dumps(jsonable(result), indent=1, allow_nan=False) + "\n")
-    paths[1].write_text(markdown_text)
-    try:
-        paths.append(figure(result, out / figure_name))
-    except InputError:
-        pass
-    return paths
-
-
-def run_jobs(job, jobs: list, processes: int | None) -> tuple[list, float]:
-    """Run job(j) for every j, on `processes` worker processes (default: all cores); (results, wall s).
-
-    Results come in completion order; each job returns its own index so callers can sort them."""
-    import multiprocessing
-    import os
-
-    procs = max(1, int(processes or os.cpu_count() or 1))
-    start = time.perf_counter()
-    if procs == 1:
-        done = [job(j) for j in jobs]
-    else:
-        with multiprocessing.get_context("fork").Pool(procs) as pool:
-            done = list(pool.imap_unordered(job, jobs, chunksize=1))
-    return done, time.perf_counter() - start
 
