@@ -37,6 +37,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+sys.path.insert(0, str(ROOT / "tools"))
+
+from bench_batch import _busy_s  # noqa: E402
+
 from rctfc.control import make_controller  # noqa: E402
 from rctfc.link import open_link  # noqa: E402
 from rctfc.mission import load_mission  # noqa: E402
@@ -155,6 +159,64 @@ def rotorpy_batched(python: str, sizes: str, vehicle_steps: int) -> dict[str, ob
     return json.loads(p.stdout)
 
 
+def _k(x: float) -> str:
+    return f"{x:,.0f}"
+
+
+def markdown(res: dict) -> str:
+    """The tables of docs/BENCHMARKS.md and the README's speed section, from one run's JSON."""
+    m = res.get("run", {})
+    lines = [f"Run: {m.get('started_utc', '?')} UTC, {m.get('elapsed_s', '?')} s, {res.get('machine', '')}; "
+             f"load average {m.get('loadavg_before', '?')} before, {m.get('loadavg_after', '?')} after; other "
+             f"processes used {m.get('other_processes_cpu_s', '?')} CPU-s of the {m.get('available_cpu_s', '?')} "
+             "available during the run.", "",
+             "| figure | value |", "|---|---|",
+             f"| plant step (RK4, paper scenario, plain floats) | {res['plant_step_us']:.1f} us "
+             f"({_k(res['plant_steps_s'])} steps/s in-process) |",
+             f"| control law update: RCT / PID / SE(3) | {res['control_step_us_rct']:.1f} / "
+             f"{res['control_step_us_pid']:.1f} / {res['control_step_us_se3']:.1f} us |",
+             f"| in-process closed loop (plant + RCT + reference) | {_k(res['closed_loop_steps_s'])} steps/s |",
+             f"| lockstep over UDP, simulator process vs a trivial controller | "
+             f"{_k(res['lockstep_trivial_steps_s'])} steps/s (runs {res['lockstep_trivial_runs']}) |",
+             f"| lockstep over UDP, simulator + `rctfc control` (RCT, 1 kHz, paper sine, 30 s, start-up included) | "
+             f"{_k(res['lockstep_rct_steps_s'])} steps/s, RTF {res['lockstep_rct_rtf']:.1f} |",
+             f"| peak RSS, bench process / child processes | {res['peak_rss_mb_self']:.0f} MB / "
+             f"{res['peak_rss_mb_children']:.0f} MB |"]
+    b = res.get("batch")
+    if b:
+        two = b["two_processes_n10000"]
+        lines += ["", "Batched RCT closed loop (1 kHz control and physics, paper draws, float32 state; each size "
+                  "in its own fresh process):", "",
+                  "| N vehicles | steps | vehicle-steps/s (process CPU) | vehicle-steps/s (wall) "
+                  "| memory per vehicle |",
+                  "|---|---|---|---|---|"]
+        for x in b["scaling"]:
+            lines.append(f"| {x['n']:,} | {x['steps']:,} | {_k(x['vehicle_steps_per_cpu_s'])} | "
+                         f"{_k(x['vehicle_steps_per_wall_s'])} | {x['bytes_per_vehicle'] / 1024:.1f} KiB |")
+        parts = ", ".join(_k(p["vehicle_steps_per_cpu_s"]) for p in two["parts"])
+        lines += ["", f"- **2 processes x 5,000 vehicles at once (the shape of `--engine local`): "
+                  f"{_k(two['vehicle_steps_per_wall_s'])} vehicle-steps per wall second** ({two['wall_s']:.1f} s; "
+                  f"per process {parts} per CPU second).",
+                  f"- scalar in-process loop, same plant and controller: "
+                  f"{_k(b['scalar_loop']['vehicle_steps_per_cpu_s'])} steps per CPU second.",
+                  f"- during the batch part: load average {b['machine']['loadavg_before']} -> "
+                  f"{b['machine']['loadavg_after']}, other processes {b['machine']['other_processes_cpu_s']} "
+                  f"CPU-s in {b['machine']['elapsed_s']} s."]
+    rp = res.get("rotorpy_batched", {})
+    if "rows" in rp:
+        lines += ["", f"RotorPy {rp['rotorpy']} `BatchedMultirotor` + `BatchedSE3Control` (torch "
+                  f"{rp['rows'][0]['torch']}, {rp['rows'][0]['torch_threads']} thread, rk4, 1 ms steps, "
+                  "`tools/bench_rotorpy_batched.py`):", "",
+                  "| N vehicles | steps | vehicle-steps/s (process CPU) | vehicle-steps/s (wall) |",
+                  "|---|---|---|---|"]
+        for x in rp["rows"]:
+            lines.append(f"| {x['n']:,} | {x['steps']:,} | {_k(x['vehicle_steps_per_cpu_s'])} | "
+                         f"{_k(x['vehicle_steps_per_wall_s'])} |")
+    elif rp:
+        lines += ["", f"RotorPy batched: skipped: {rp.get('skipped')}"]
+    return "\n".join(lines) + "\n"
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
@@ -163,10 +225,18 @@ def main() -> int:
     ap.add_argument("--no-batch", action="store_true", help="skip the batched closed loop (tools/bench_batch.py)")
     ap.add_argument("--rotorpy-python", default=os.environ.get("RCTFC_ROTORPY_PYTHON", "venv-rotorpy/bin/python"),
                     metavar="PATH", help="python of a venv with rotorpy and torch (relative: to the repo)")
+    ap.add_argument("--markdown", action="store_true", help="print the docs' tables (docs/BENCHMARKS.md, README)")
+    ap.add_argument("--save", default=None, metavar="FILE", help="also write the run's JSON to FILE")
+    ap.add_argument("--from-json", default=None, metavar="FILE", help="print the tables of a saved run (--save)")
     a = ap.parse_args()
+    if a.from_json:
+        print(markdown(json.loads(Path(a.from_json).read_text())), end="")
+        return 0
     r = a.repeats
     q = a.quick
     res: dict[str, object] = {}
+    load0, busy0, t0 = os.getloadavg(), _busy_s(), time.perf_counter()
+    started = time.strftime("%Y-%m-%d %H:%M", time.gmtime())
     res["plant_step_us"], _ = median_of(lambda: plant_step_us(5000 if q else 20_000), r)
     res["plant_steps_s"] = 1e6 / res["plant_step_us"]
     for name in ("rct", "pid", "se3"):
@@ -188,6 +258,19 @@ def main() -> int:
     res["peak_rss_mb_self"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     res["peak_rss_mb_children"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     res["machine"] = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    own = sum(resource.getrusage(w).ru_utime + resource.getrusage(w).ru_stime
+              for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    elapsed = time.perf_counter() - t0
+    res["run"] = {"started_utc": started, "elapsed_s": round(elapsed), "own_cpu_s": round(own, 1),
+                  "loadavg_before": [round(x, 2) for x in load0],
+                  "loadavg_after": [round(x, 2) for x in os.getloadavg()],
+                  "available_cpu_s": round(elapsed * (os.cpu_count() or 1)),
+                  "other_processes_cpu_s": round(_busy_s() - busy0 - own, 1)}
+    if a.save:
+        Path(a.save).write_text(json.dumps(res, indent=2) + "\n")
+    if a.markdown:
+        print(markdown(res), end="")
+        return 0
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
