@@ -178,7 +178,7 @@ def markdown(res: dict) -> str:
              f"| in-process closed loop (plant + RCT + reference) | {_k(res['closed_loop_steps_s'])} steps/s |",
              f"| lockstep over UDP, simulator process vs a trivial controller | "
              f"{_k(res['lockstep_trivial_steps_s'])} steps/s (runs {res['lockstep_trivial_runs']}) |",
-             f"| lockstep over UDP, simulator + `rctfc control` (RCT, 1 kHz, paper sine, 30 s, start-up included) | "
+             f"| lockstep over UDP, simulator + `rctfc control` (RCT, 1 kHz, paper sine, start-up included) | "
              f"{_k(res['lockstep_rct_steps_s'])} steps/s, RTF {res['lockstep_rct_rtf']:.1f} |",
              f"| peak RSS, bench process / child processes | {res['peak_rss_mb_self']:.0f} MB / "
              f"{res['peak_rss_mb_children']:.0f} MB |"]
