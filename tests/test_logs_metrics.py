@@ -83,7 +83,7 @@ def test_compare_works_from_any_folder(tmp_path):
 
 
 def test_montecarlo_writes_to_results_not_docs(tmp_path):
-    docs = ROOT / "docs" / "results" / "montecarlo.md"
+    docs = ROOT / "docs" / "results" / "montecarlo" / "summary.md"
     before = docs.stat().st_mtime_ns
     r = subprocess.run([sys.executable, str(ROOT / "tools" / "montecarlo.py"), "-n", "1", "--duration", "6",
                         "--controllers", "rct", "--processes", "1"], cwd=tmp_path, capture_output=True, text=True,
