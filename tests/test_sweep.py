@@ -112,6 +112,20 @@ def test_local_pool_equals_in_process_and_resumes(tmp_path: Path) -> None:
         run_sweep(load_spec(p).with_overrides(n=5), tmp_path / "b", p.read_text())
 
 
+def test_chunks_of_other_code_are_not_resumed(tmp_path: Path) -> None:
+    """A folder whose chunks were flown by other rctfc/sim sources is refused, not mixed into."""
+    p = _spec(tmp_path)
+    spec = load_spec(p).with_overrides(n=1)
+    run_sweep(spec, tmp_path / "o", p.read_text(), workers=1)
+    plan = tmp_path / "o" / "plan.json"
+    info = json.loads(plan.read_text())
+    assert len(info["identity"]["code_sha256"]) == 64
+    info["identity"]["code_sha256"] = "0" * 64  # as written by an older version of the code
+    plan.write_text(json.dumps(info))
+    with pytest.raises(Exception, match="flown by other code"):
+        run_sweep(spec, tmp_path / "o", p.read_text(), workers=1)
+
+
 def test_dask_local_cluster_matches_local_engine(tmp_path: Path) -> None:
     pytest.importorskip("distributed")
     p = _spec(tmp_path)

@@ -8,8 +8,9 @@
 
 The folder: spec.yaml (a copy), plan.json (what defines the sweep, with overrides), chunks/*.csv (each
 finished chunk, written atomically), then runs.csv, summary.json, summary.md and cdf.png. A sweep
-interrupted (Ctrl-C, a lost worker) resumes from its finished chunks when started again with the same
-spec and overrides into the same folder; a folder holding another sweep is refused.
+interrupted (Ctrl-C, SIGTERM, a lost worker) resumes from its finished chunks when started again with the
+same spec and overrides into the same folder, with the same code (code_sha256: the rctfc and sim sources);
+a folder holding another sweep, or chunks flown by other code, is refused.
 """
 
 from __future__ import annotations
@@ -31,9 +32,22 @@ from rctfc.sweep.spec import SweepSpec
 ENGINES = ("local", "dask")
 
 
+def code_sha256() -> str:
+    """SHA-256 over the Python sources of the packages a run's result depends on (rctfc, sim): chunks
+    flown by other code are not resumed into, since a folder's rows must come from one version."""
+    import hashlib
+
+    root = Path(__file__).resolve().parents[2]
+    h = hashlib.sha256()
+    for pkg in ("rctfc", "sim"):
+        for f in sorted((root / pkg).rglob("*.py")):
+            h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
 def plan_identity(spec: SweepSpec) -> dict[str, Any]:
     return {"spec_sha256": spec.text_sha256, "n": spec.n, "duration_s": spec.duration_s, "seed": spec.seed,
-            "chunk": spec.chunk, "format": 1}
+            "chunk": spec.chunk, "format": 1, "code_sha256": code_sha256()}
 
 
 def _chunk_name(c: int, a: int) -> str:
@@ -49,8 +63,13 @@ def prepare_out(spec: SweepSpec, out: Path, spec_text: str) -> set[str]:
             old = json.loads(plan.read_text())
         except (OSError, ValueError) as e:
             raise InputError(f"{plan}: unreadable ({e}); use a new --out folder") from e
-        if old.get("identity") != ident:
+        was = old.get("identity") or {}
+        if {k: v for k, v in was.items() if k != "code_sha256"} != {k: v for k, v in ident.items()
+                                                                  if k != "code_sha256"}:
             raise InputError(f"{out}: holds another sweep (different spec or overrides); use a new --out folder")
+        if was.get("code_sha256") != ident["code_sha256"]:
+            raise InputError(f"{out}: its chunks were flown by other code (the rctfc/sim sources changed since); "
+                             "use a new --out folder")
     elif out.exists() and any(out.iterdir()):
         raise InputError(f"{out}: exists and is not a sweep folder (allowed: a new or empty folder, or an "
                          "interrupted sweep of the same spec)")
