@@ -8,9 +8,9 @@ Clocks
   sent again (a lost datagram never hangs the loop). Start-up is part of lockstep: time stays frozen
   (the state re-sent every `resend_s`) until the first valid command armed in OFFBOARD for the current
   state, whatever the wall clock does, so identical inputs give bit-identical trajectories from t = 0
-  whatever the link loses. After that start, armed with no valid command for `link_timeout_s` (wall),
-  the simulator falls back to real-time free running, so that the failsafe (counted in sim time) can
-  act; lockstep resumes when commands do.
+  whatever the link loses. After that start, armed with no valid command (for this state or an older
+  one) for `link_timeout_s` (wall), the simulator falls back to real-time free running, so that the
+  failsafe (counted in sim time) can act; lockstep resumes when commands do.
 - Real time: steps paced by the wall clock times `speed`; the newest valid command is held (zero-order
   hold); a step armed in OFFBOARD whose command is not for the previous state counts as `late`.
 
@@ -394,6 +394,9 @@ class SimServer:
         for_tick = m.time_boot_ms == self.t_us // 1000 if attitude else self._matches_tick(m.time_usec)
         if self.options.lockstep and not self._free_running_now() and not for_tick:
             self.counters["stale_commands"] += 1
+            # a valid setpoint for an older state: the controller is alive, only behind (a loaded machine,
+            # lost datagrams); lockstep keeps waiting instead of falling back to free running
+            self._last_valid_wall = time.monotonic()
             return False
         if attitude:
             ap.accept_attitude_target(m, self.t_s)

@@ -103,7 +103,8 @@ def test_lockstep_survives_packet_loss_with_a_bit_identical_flight(sim_factory, 
     csvs, reports = [], []
     for drop in ("0", "0.05"):
         report = tmp_path / f"sim-{drop}.json"
-        sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report))
+        # --link-timeout 5: a stall over 0.5 s on a loaded machine must not start the free-running fallback
+        sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report), "--link-timeout", "5")
         log = tmp_path / f"log-{drop}"
         r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
                             "mission/paper_sine.yaml", "--duration", "3", "--log-dir", str(log)],

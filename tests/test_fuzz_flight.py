@@ -87,8 +87,9 @@ def _fly(tmp_path, name: str, attack_n: int, duration_s: float) -> dict:
     gcs.bind(("127.0.0.1", 0))
     gcs.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
     report = tmp_path / f"{name}-sim.json"
+    # --link-timeout 5: a stall over 0.5 s while the flood loads the machine must not start free running
     sim = SimProcess("--scenario", "nominal", "--gcs", f"udpout:127.0.0.1:{gcs.getsockname()[1]}",
-                     "--report", str(report))
+                     "--report", str(report), "--link-timeout", "5")
     log = tmp_path / name
     mission = tmp_path / "long_hover.yaml"  # the shipped hover is 16 s: too short to outlast the full flood
     hover = (ROOT / "mission/hover.yaml").read_text()

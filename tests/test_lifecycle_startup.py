@@ -76,7 +76,9 @@ def test_realtime_air_start_is_held_by_the_autopilot_until_the_controller_comes(
 
 def fly_paper(sim_factory, tmp_path, drop: str, *sim_args: str) -> tuple[str, dict]:
     report = tmp_path / f"sim-{drop}.json"
-    sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report), *sim_args)
+    # --link-timeout 5: the identity under loss is tested, not the free-running fallback, which a stall of
+    # the controller over 0.5 s on a loaded CI machine would set off
+    sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report), "--link-timeout", "5", *sim_args)
     log = tmp_path / f"log-{drop}"
     r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
                         "mission/paper_sine.yaml", "--duration", "0.6", "--log-folder", str(log)],
@@ -114,3 +116,93 @@ def test_controller_retries_offboard_while_denied(sim_factory, tmp_path):
     summary = json.loads((tmp_path / "run.json").read_text())["summary"]
     assert summary["outcome"] == "flown"
     assert any(e.startswith("Offboard denied") for e in summary["events"]), summary["events"]
+
+
+class _AckLateVehicle:
+    """A scripted PX4-like lockstep vehicle on real UDP (pymavlink): frozen at t = 0 until armed in OFFBOARD,
+    but it steps on the first setpoint after DO_SET_MODE OFFBOARD and sends that command's ACK only after
+    one more step: the order a lost or delayed COMMAND_ACK gives with the real simulator."""
+
+    OFFBOARD, LAND, HOLD = 6 << 16, (4 << 16) | (6 << 24), (4 << 16) | (3 << 24)
+
+    def __init__(self) -> None:
+        import threading
+
+        self.conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=1, source_component=1,
+                                               dialect="common")
+        self.port = self.conn.port.getsockname()[1]
+        self.t_ms, self.armed, self.mode, self.pending = 0, False, self.HOLD, False
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _send_state(self) -> None:
+        mav = self.conn.mav
+        mav.attitude_quaternion_send(self.t_ms, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        mav.local_position_ned_send(self.t_ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    def _heartbeat(self) -> None:
+        self.conn.mav.heartbeat_send(2, 12, 1 | (128 if self.armed else 0), self.mode, 4)
+
+    def _run(self) -> None:
+        next_hb = next_state = 0.0
+        while not self.stop.is_set():
+            now = time.monotonic()
+            if now >= next_hb and self.conn.clients:
+                self._heartbeat()
+                next_hb = now + 0.5
+            if now >= next_state and self.conn.clients:
+                self._send_state()  # the frozen state, re-sent
+                next_state = now + 0.02
+            m = self.conn.recv_match(blocking=True, timeout=0.005)
+            if m is None:
+                continue
+            kind = m.get_type()
+            if kind == "COMMAND_LONG":
+                if m.command == 176 and int(m.param2) == 6:
+                    self.pending = True  # accepted, but the ACK comes late
+                    continue
+                if m.command == 400:
+                    self.armed = m.param1 > 0.5
+                elif m.command == 176:
+                    self.mode = (int(m.param2) << 16) | (int(m.param3) << 24)
+                self.conn.mav.command_ack_send(m.command, 0)
+                self._heartbeat()
+            elif kind == "SET_ACTUATOR_CONTROL_TARGET" and m.time_usec // 1000 == self.t_ms and self.armed \
+                    and (self.pending or self.mode == self.OFFBOARD):
+                self.t_ms += 1  # one lockstep step on the command for the current state
+                self._send_state()
+                next_state = time.monotonic() + 0.02
+                if self.pending and self.t_ms == 2:
+                    self.pending, self.mode = False, self.OFFBOARD
+                    self.conn.mav.command_ack_send(176, 0)
+                    self._heartbeat()
+
+    def close(self) -> None:
+        self.stop.set()
+        self.thread.join(5)
+        self.conn.close()
+
+
+def test_mission_starts_at_the_state_the_simulator_stepped_from_when_the_ack_comes_late(tmp_path):
+    """The simulator steps on the controller's answer to the frozen state as soon as it accepts OFFBOARD; when
+    its ACK arrives after that step, the mission still starts at t = 0 with that answer as its first cycle
+    (before: the mission clock started one state later, and 20-30 % loss broke the bit-identity now and then)."""
+    from rctfc.control import make_controller
+    from rctfc.mission import load_mission
+    from rctfc.node.cli import fly_node
+    from rctfc.node.offboard import NodeConfig
+    from sim.scenario import load_scenario
+
+    vehicle = _AckLateVehicle()
+    try:
+        cfg = NodeConfig(link_url=f"udpout:127.0.0.1:{vehicle.port}", offboard_stream_s=0.1, log_dir=tmp_path)
+        nominal = load_scenario("nominal").nominal
+        fly_node(cfg, make_controller("rct", nominal, 1000), load_mission(ROOT / "mission/hover.yaml").trajectory,
+                 max_time_s=0.02, quiet=True)
+    finally:
+        vehicle.close()
+    summary = json.loads((tmp_path / "run.json").read_text())["summary"]
+    rows = (tmp_path / "flight.csv").read_text().splitlines()[1:]
+    assert summary["mission_start_vehicle_s"] == 0.0, summary
+    assert rows[0].startswith("0,") and rows[1].startswith("0.001,"), rows[:2]

@@ -155,6 +155,31 @@ def test_failsafe_on_ground_disarms_with_statustext(sim_factory):
     assert hb.base_mode & 128 == 0
 
 
+def test_a_controller_that_is_only_behind_keeps_lockstep(sim_factory, tmp_path):
+    """Valid setpoints for an older state (a controller behind, e.g. on a loaded machine) are proof of life:
+    for six times the link timeout the clock stays frozen, with no fallback to free running and no
+    failsafe; silence then starts free running as before."""
+    report = tmp_path / "sim.json"
+    sim = sim_factory("--link-timeout", "0.2", "--report", str(report))
+    conn = peer(sim.connect_url)
+    arm_offboard(conn)
+    t = step(conn, 0)  # the clock has started; now answer only the state before the current one
+    end, newest, heartbeats = time.monotonic() + 1.2, t, []  # 6x the link timeout; >= 1 heartbeat (1 Hz)
+    while time.monotonic() < end:
+        actuate(conn, 0)
+        while (m := conn.recv_match(type=["LOCAL_POSITION_NED", "HEARTBEAT"], blocking=True, timeout=0.02)):
+            if m.get_type() == "HEARTBEAT":
+                heartbeats.append((m.base_mode & 128, (m.custom_mode >> 16) & 0xFF))
+            else:
+                newest = max(newest, m.time_boot_ms)
+    assert newest == t  # frozen: nothing stepped
+    assert heartbeats and set(heartbeats) == {(128, 6)}  # armed, still OFFBOARD: no failsafe
+    recv_until(conn, lambda m: m.get_type() == "LOCAL_POSITION_NED" and m.time_boot_ms > t + 50, timeout_s=5)
+    assert sim.stop() == 0
+    counters = json.loads(report.read_text())["counters"]
+    assert counters["stale_commands"] >= 40 and counters["free_run_steps"] > 0  # silence: free running
+
+
 def test_failsafe_in_the_air_lands(sim_factory):
     sim = sim_factory("--scenario", "paper", "--link-timeout", "0.2")
     conn = peer(sim.connect_url)

@@ -123,6 +123,7 @@ class OffboardNode:
         self.handover: str | None = None  # how the end hand-over went
         self._hold_ref: RefSample | None = None
         self._stream_cycles = 0
+        self._offboard_requested = False  # DO_SET_MODE OFFBOARD sent (lockstep start-up, _on_state)
         self.hold_cycles = 0  # setpoints while handing over at the end
         # Receives (and keeps the hold setpoints going) while handing over; the fixed-rate clock (fixed_loop.py)
         # puts its own here, since its telemetry is not paired and pump() would send no setpoint.
@@ -218,6 +219,7 @@ class OffboardNode:
                               + "; ".join(self.events[-2:]))
         for _ in range(self.cfg.offboard_attempts):
             self._stream_for(self.cfg.offboard_stream_s)
+            self._offboard_requested = True
             result = self.command(176, 1.0, *self.modes.offboard)
             if result == 0:
                 break
@@ -231,12 +233,15 @@ class OffboardNode:
         """OFFBOARD accepted: the mission clock starts at the newest state. In lockstep that is the state the
         stream answered (time is frozen until then), and its cycle becomes the mission's first; in real time
         the control law ran on states the autopilot flew, so it starts afresh."""
+        if self.phase == "mission":  # already started by the simulator's first step (_on_state)
+            return
         self.phase = "mission"
         self.armed, self.mode = True, self.modes.offboard
         self._hb_at_offboard = self.heartbeats
-        self.t_start_s = self._last_ms * 1e-3
+        lockstep = self._stream_cycles == 1 and self._stream_row is not None
+        self.t_start_s = self._stream_row[2].t_s if lockstep else self._last_ms * 1e-3
         self.t_rel_s = 0.0
-        if self._stream_cycles == 1 and self._stream_row is not None:
+        if lockstep:
             self._record(*self._stream_row)
         else:
             self.controller.reset()
@@ -311,6 +316,11 @@ class OffboardNode:
         t_s = t_ms * 1e-3
         if self.log is not None:
             self.log.vehicle_time(t_ms)
+        if self.phase == "stream" and self._offboard_requested and self._stream_cycles == 1:
+            # Lockstep start-up: a new state after the one frozen time answered means the simulator accepted
+            # OFFBOARD and stepped on our answer before its COMMAND_ACK reached us (lost or still in flight):
+            # that answer was the mission's first cycle, so the mission starts there, as it would on the ACK.
+            self._start_mission()
         if self.phase != "mission":
             return self._off_mission_cycle(att, m, t_ms, t_s)
         t_rel = self.t_rel_s = t_s - self.t_start_s
