@@ -15,7 +15,7 @@ import pytest
 from rctfc.cli import main
 from rctfc.closed_loop import run_closed_loop
 from rctfc.control import make_controller
-from rctfc.study.common import Float32Link
+from rctfc.study.common import Float32Link, fly
 from rctfc.sweep import report
 from rctfc.sweep.engine import run_sweep, status
 from rctfc.sweep.runs import cells, draw, scenario_for, trajectory
@@ -152,6 +152,26 @@ def test_sweep_rows_equal_scalar_in_process_flights(tmp_path: Path) -> None:
         for i, a in enumerate("xyz"):
             assert float(row[f"rms_{a}_m"]) == pytest.approx(ref.rms_m[i], rel=1e-9, abs=1e-12)
         assert row["controller"] == entry.label and int(row["rate_hz"]) == c["rate_hz"]
+
+
+def test_sweep_tells_the_rct_the_scenarios_sensor_specs(tmp_path: Path) -> None:
+    """paper_noisy through the sweep flies the tuned controller (tuning=auto from the stated sensor specs),
+    as the in-process fly and rctfc fly do: same RMS, chatter and saturation as fly(), not the untold one's."""
+    text = (SPEC.replace("scenario: paper", "scenario: paper_noisy").replace("n: 4", "n: 1").replace(
+        "  - {label: pid, controller: pid}\n", "").replace("control_rate_hz: [1000, 500]", "control_rate_hz: 1000")
+        .replace("duration_s: 1.0", "duration_s: 3.0"))
+    p = _spec(tmp_path, text)
+    spec = load_spec(p)
+    _sweep(p, tmp_path / "o", workers=1)
+    row = report.read_csv(tmp_path / "o" / "runs.csv")[0]
+    c, d = cells(spec)[0], draw(spec, 0)
+    sc = scenario_for(spec, c, d)
+    mission = trajectory(c["mission"]).trajectory
+    told = fly(sc, "rct", {}, mission, spec.duration_s, t_from_s=0.5, seed=d["seed"])
+    untold = fly(sc, "rct", {"tuning": "fixed"}, mission, spec.duration_s, t_from_s=0.5, seed=d["seed"])
+    for key in ("rms_norm_m", "cmd_step_rms", "saturation_s"):
+        assert float(row[key]) == pytest.approx(told[key], rel=1e-6, abs=1e-9), key
+    assert float(row["cmd_step_rms"]) < 0.5 * untold["cmd_step_rms"]  # the filters of R1/R3 are on
 
 
 def test_replay_flies_the_run_through_real_processes(tmp_path: Path) -> None:

@@ -168,6 +168,7 @@ def run_chunk(task: tuple[SweepSpec, int, int, int]) -> tuple[tuple[int, int, in
     import warnings
 
     from rctfc.batch import CRASH_REASONS, make_batch_controller, rig_from_scenarios, run_batch
+    from rctfc.control.tuning import stated_sensor_options
 
     spec, c, a, b = task
     cell = cells(spec)[c]
@@ -180,6 +181,8 @@ def run_chunk(task: tuple[SweepSpec, int, int, int]) -> tuple[tuple[int, int, in
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             options = controller_options(entry, scs[0].nominal, rate)
+            if entry.controller == "rct":  # the sensors' data sheet, for tuning=auto, as fly and rctfc fly
+                options = {**stated_sensor_options(stated_sensors(spec, scs)), **options}
             ctrl = make_batch_controller(entry.controller, scs[0].nominal, rate, len(scs), **options)
     except InputError as e:
         for row in rows:
@@ -214,6 +217,13 @@ def run_chunk(task: tuple[SweepSpec, int, int, int]) -> tuple[tuple[int, int, in
         row.update(status=status, failed=status != "ok", reason=reason,
                    crash_t_s=float(res.crash_t_s[i]) if code else math.nan)
     return (c, a, b), rows
+
+
+def stated_sensors(spec: SweepSpec, scs: list[Any]) -> Any:
+    """The sensor specs the chunk's one batched controller is told: its runs' sensors block when they share
+    one (fixed or grid noise_scale), else (noise_scale random per run) the base scenario's."""
+    first = scs[0].sensors
+    return first if all(sc.sensors == first for sc in scs) else base_scenario(spec.scenario).sensors
 
 
 def controller_options(entry: Any, nominal: Any, rate_hz: int) -> dict[str, Any]:
