@@ -89,16 +89,26 @@ def _worker_signals() -> None:
 
 
 def _local(tasks: list, workers: int) -> Iterator[tuple]:
-    """Chunks on a fork pool; leaving the generator early (an exception, a signal turned into
-    KeyboardInterrupt by the CLI) terminates and joins every worker (Pool.__exit__)."""
+    """Chunks on a process pool. The workers come from a forkserver (a clean process), not a fork of this
+    one: a fork inherits the caller's threads' locks (a progress bar, a test runner, a dask client) and
+    its signal handlers, and such a worker could hang. At the end the pool is closed and joined (each
+    worker exits by itself); leaving the generator early (an exception, a signal turned into
+    KeyboardInterrupt by the CLI) terminates and joins every worker."""
     if workers <= 1 or len(tasks) <= 1:
         for t in tasks:
             yield run_chunk(t)
         return
     import multiprocessing
 
-    with multiprocessing.get_context("fork").Pool(min(workers, len(tasks)), initializer=_worker_signals) as pool:
+    pool = multiprocessing.get_context("forkserver").Pool(min(workers, len(tasks)), initializer=_worker_signals)
+    try:
         yield from pool.imap_unordered(run_chunk, tasks, chunksize=1)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
 
 
 def _dask(tasks: list, workers: int, address: str | None) -> Iterator[tuple]:
