@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from procutil import alive, children_of
 
 from rctfc.sweep import report
 
@@ -35,28 +36,6 @@ vary:
 RUNS = 2 * 6
 
 
-def _children(pid: int) -> set[int]:
-    """Live processes whose parent is pid (from /proc)."""
-    out = set()
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid and fields[0] != "Z":
-                out.add(int(d.name))
-    return out
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
-
-
 def _command(spec: Path, out: Path) -> list[str]:
     return [sys.executable, "-m", "rctfc", "sweep", str(spec), "--out", str(out), "--workers", "2", "--no-color"]
 
@@ -72,7 +51,7 @@ def test_stopped_sweep_leaves_no_worker_and_resumes(tmp_path: Path, how: str) ->
         deadline = time.monotonic() + 120.0
         workers: set[int] = set()
         while time.monotonic() < deadline and proc.poll() is None:
-            workers |= _children(proc.pid)
+            workers |= children_of(proc.pid)
             if len(workers) >= 2 and any((out / "chunks").glob("*.csv")):
                 break
             time.sleep(0.05)
@@ -89,9 +68,9 @@ def test_stopped_sweep_leaves_no_worker_and_resumes(tmp_path: Path, how: str) ->
             proc.wait()
     assert proc.returncode == (143 if how == "sigterm" else 130)
     deadline = time.monotonic() + 10.0
-    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert not [w for w in workers if _alive(w)], "a pool worker outlived the stopped sweep"
+    assert not [w for w in workers if alive(w)], "a pool worker outlived the stopped sweep"
     lines = err.strip().splitlines()
     assert "Traceback" not in err
     assert lines[-1].startswith("rctfc sweep: " + ("SIGTERM" if how == "sigterm" else "interrupted"))
