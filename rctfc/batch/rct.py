@@ -19,6 +19,7 @@ import numpy as np
 from rctfc.control.desired_attitude import feedforward_rate
 from rctfc.control.rct import RCTController
 from rctfc.control.rct_filter import RCTFilter
+from rctfc.control.soft_start import SoftStart
 from rctfc.types import RefSample
 
 Arr = np.ndarray
@@ -203,6 +204,9 @@ class BatchRCT:
         self.h_max = scalar.desired._h_max
         self.rate_mode, self.rate_dt, self.rate_alpha, self.rate_g = dr.mode, dr._dt, dr._alpha, dr._g
         self.a_kp, self.a_kd, self.a_a, self.a_ia, self.a_c = ac.k_p, ac.k_d, ac._a, ac._inv_a, ac._c
+        ss = scalar.soft_start  # one schedule for the batch: every vehicle starts at the same cycle
+        self.att_gains = scalar._att_gains
+        self.soft_start = SoftStart(scalar.rate_hz, ss.k0, ss.hold_s, ss.ramp_s)
         self.gyro_ff = ac._gyro_ff
         self.p_lpf, self.p_est = BatchLowPass(pc._e_rate_lpf), BatchRateEstimator(pc._e_rate_est)
         self.a_lpf, self.a_est = BatchLowPass(ac._e_w_lpf), BatchRateEstimator(ac._e_w_est)
@@ -216,6 +220,7 @@ class BatchRCT:
         for f in (*self.pos_filters, *self.att_filters, self.p_lpf, self.p_est, self.a_lpf, self.a_est,
                   self.att_filter, self.cmd_filter):
             f.reset()
+        self.soft_start.reset()
         z = np.zeros(self.n)
         self._q_prev: tuple | None = None
         self._w_r = (z, z, z)
@@ -373,6 +378,10 @@ class BatchRCT:
             u1, up1, up2 = self.cmd_filter.update(u1, up1, up2)
         q_r = self._desired(up1, up2)
         w_r, w_r_dot = self._desired_rate(q_r, ref)
+        ss = self.soft_start
+        if ss.enabled and ss.k < 1.0:  # rctfc/control/soft_start.py (S1, S2)
+            ss.update()
+            self.a_kp, self.a_kd = ss.scale_gains(*self.att_gains)
         u2, u3, u4 = self._attitude(q, omega, q_r, w_r, w_r_dot)
         c, sat, applied = mix(u1, u2, u3, u4, self.w2_min, self.w2_max, self.inv_w2_max, self.prioritized)
         self._position_applied(q, applied[0], self.up1, self.up2)

@@ -27,6 +27,7 @@ from rctfc.control.desired_attitude import DesiredAttitude, DesiredRate
 from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
 from rctfc.control.rct_config import RCTConfig
+from rctfc.control.soft_start import SoftStart
 from rctfc.control.stability import ChannelIssue, LoopModel, check_channels, input_gain_range
 from rctfc.control.state_filter import AttitudeFilter, LowPass
 from rctfc.control.tuning import auto_changes
@@ -70,6 +71,10 @@ class RCTController:
             nominal, rate, akp, akd, cfg.g_tau, form=cfg.rct_form, hold=cfg.rct_hold,
             rct_enabled=cfg.rct_enabled, gyro_ff=cfg.gyro_ff,
         )
+        self._att_gains = (akp, akd)
+        # with the RCT off (the paper's comparison) there is no fast x/y compensator to saturate the start
+        k0 = cfg.att_soft_start_scale if cfg.rct_enabled else 1.0
+        self.soft_start = SoftStart(rate, k0, cfg.att_soft_start_s, cfg.att_soft_start_ramp_s)
         self.mixer = Mixer(nominal, cfg.mixer)
         self.att_filter = AttitudeFilter(rate, cfg.att_filter_rad_s)
         self.cmd_filter = LowPass(cfg.cmd_filter_rad_s, rate)
@@ -125,6 +130,7 @@ class RCTController:
         self.desired_rate.reset()
         self.attitude.reset()
         self.mixer.reset()
+        self.soft_start.reset()
 
     # ----------------------------------------------------------------------------------- update
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
@@ -138,6 +144,10 @@ class RCTController:
         q_r = des.update(up1, up2)
         w_r, w_r_dot = self.desired_rate.update(q_r, ref.acc, ref.jerk, ref.snap)
         att = self.attitude
+        ss = self.soft_start
+        if ss.enabled and ss.k < 1.0:
+            ss.update()
+            att.set_gains(*ss.scale_gains(*self._att_gains))
         u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
         mix = self.mixer
         c = mix.update(u1, u2, u3, u4)

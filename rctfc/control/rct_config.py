@@ -34,7 +34,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "pos_kp": (2.0, 2.0, 10.0), "pos_kd": (1.0, 1.0, 25.0), "g_tau": (500.0, 500.0, 100.0),
         "acc_ff": False, "vel_err_filter_rad_s": 0.0, "rate_err_filter_rad_s": 0.0, "att_filter_rad_s": 0.0,
         "cmd_filter_rad_s": 0.0, "vel_err_estimator_rad_s": 0.0, "rate_err_estimator_rad_s": 0.0,
-        "stability_rho": (0.5, 2.0),
+        "stability_rho": (0.5, 2.0), "att_soft_start_scale": 1.0,
     },
 }
 
@@ -143,6 +143,12 @@ class RCTConfig:
     att_filter_rad_s: float = _f(
         10.0, "complementary attitude filter bandwidth (rad/s, 0 = raw attitude): gyro-propagated, pulled to the "
         "measured attitude at this rate")
+    att_soft_start_scale: float = _f(
+        0.5, "attitude bandwidth at the start as a share of its gains' (0 < k0 <= 1; 1 = off; paper preset 1): "
+        "poles (s + k w0)^2 held for att_soft_start_s, then ramped to 1 (rctfc/control/soft_start.py); only with "
+        "rct_enabled at construction")
+    att_soft_start_s: float = _f(1.5, "seconds the start-up attitude bandwidth is held (from the controller's reset)")
+    att_soft_start_ramp_s: float = _f(1.0, "seconds of the linear ramp from the start-up bandwidth to the gains'")
     model_delay_s: float = _f(
         0.0, "round-trip transport delay (s, sensor + actuator) the RCT filters' input model assumes")
     model_motor_tau_s: float = _f(0.0, "motor lag (s) the RCT filters' input model assumes")
@@ -229,11 +235,15 @@ class RCTConfig:
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 3 finite numbers > 0)")
         for name in ("vel_err_filter_rad_s", "rate_err_filter_rad_s", "att_filter_rad_s", "cmd_filter_rad_s",
                      "vel_err_estimator_rad_s", "rate_err_estimator_rad_s",
-                     "model_delay_s", "model_motor_tau_s", "sensor_pos_std_m", "sensor_vel_std_m_s",
+                     "model_delay_s", "model_motor_tau_s", "att_soft_start_s", "att_soft_start_ramp_s",
+                     "sensor_pos_std_m", "sensor_vel_std_m_s",
                      "sensor_vel_estimator_rad_s", "sensor_rate_std_rad_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= 1e4):
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 <= x <= 10000)")
+        if not (math.isfinite(self.att_soft_start_scale) and 0.0 < self.att_soft_start_scale <= 1.0):
+            raise InputError(f"rct: option att_soft_start_scale = {self.att_soft_start_scale!r} invalid "
+                             "(allowed: 0 < x <= 1; 1 = off)")
         if not (math.isfinite(self.ref_rate_tau_s) and self.ref_rate_tau_s > 0.0):
             raise InputError(f"rct: option ref_rate_tau_s = {self.ref_rate_tau_s!r} invalid (allowed: > 0 s)")
         if not 0.0 < self.tilt_max_deg < 90.0:

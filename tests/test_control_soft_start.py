@@ -1,0 +1,54 @@
+"""Attitude soft start (rctfc/control/soft_start.py): the schedule (S1, S2), and a light Monte Carlo plant
+(run 19 of the step-onset draws: mass x0.65, roll input gain x0.50) that the default attitude loop
+saturates from the first 40 ms and for good without it; with it the start saturates less and is over by 3 s."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rctfc.closed_loop import run_closed_loop
+from rctfc.control import make_controller
+from rctfc.control.soft_start import SoftStart
+from rctfc.study.common import ROOT, Float32Link, load_trajectory
+from rctfc.study.montecarlo import draw, perturbed_scenario
+from sim.scenario import load_scenario
+
+
+def test_schedule_holds_ramps_and_restarts() -> None:
+    s = SoftStart(100.0, 0.5, 1.0, 1.0)
+    ks = [s.update() for _ in range(250)]
+    assert ks[0] == ks[99] == 0.5  # held for 1 s
+    assert ks[150] == pytest.approx(0.75)  # halfway up the ramp at t = 1.5 s
+    assert ks[200] == ks[249] == 1.0
+    kp, kd = s.scale_gains((100.0, 100.0, 25.0), (20.0, 20.0, 10.0))
+    assert kp == (100.0, 100.0, 25.0) and kd == (20.0, 20.0, 10.0)
+    s.reset()
+    assert s.update() == 0.5
+    assert s.scale_gains((100.0,), (20.0,)) == ((25.0,), (10.0,))  # poles (s + 10)^2 -> (s + 5)^2
+    off = SoftStart(100.0, 1.0, 1.0, 1.0)
+    assert not off.enabled and off.update() == 1.0
+    with pytest.raises(ValueError):
+        SoftStart(100.0, 0.0, 1.0, 1.0)
+
+
+def test_paper_preset_and_rct_off_have_no_soft_start() -> None:
+    nominal = load_scenario("paper").nominal
+    assert not make_controller("rct", nominal, 1000, preset="paper").soft_start.enabled
+    assert make_controller("rct", nominal, 1000).soft_start.enabled
+    assert not make_controller("rct", nominal, 1000, rct_enabled=False).soft_start.enabled  # the comparison
+
+
+def _light_plant_saturation(**options) -> float:
+    d = draw(19, 0)
+    sc = perturbed_scenario(load_scenario("paper"), d, "step")
+    ctrl = Float32Link(make_controller("rct", sc.nominal, 1000, **options))
+    res = run_closed_loop(sc, ctrl, load_trajectory(ROOT / "mission" / "paper_sine.yaml"), 5.0,
+                          seed=d["plant_seed"])
+    assert not res.crashed
+    return float(np.mean(res.saturated[res.t >= 3.5]))  # share of cycles, t in [3.5, 5] s
+
+
+def test_light_plant_leaves_saturation_after_the_soft_start() -> None:
+    assert _light_plant_saturation() < 0.02
+    assert _light_plant_saturation(att_soft_start_scale=1.0) > 0.5  # without it: the rotors at a limit
