@@ -125,6 +125,7 @@ class SensorModel:
         if config.vel_source not in VEL_SOURCES:
             raise ValueError(f"vel_source {config.vel_source!r} unknown (allowed: {', '.join(VEL_SOURCES)})")
         self.config = config
+        self._exact = config.is_zero  # the config is frozen: decided once, not on every sample
         self._seed = seed
         self._sqrt_dt = math.sqrt(1.0 / rate_hz)
         self.estimator = (
@@ -146,9 +147,9 @@ class SensorModel:
             self.estimator.reset()
 
     def measure(self, s: VehicleState, accel_ned_m_s2: Vec3 = ZERO3) -> VehicleState:
-        c = self.config
-        if c.is_zero:
+        if self._exact:
             return s
+        c = self.config
         g = self._rng.gauss
         pos, vel, quat, omega = s.pos_ned_m, s.vel_ned_m_s, s.quat, s.omega_frd_rad_s
         # white noise first, in the order (and from the stream) of the original white-only model
