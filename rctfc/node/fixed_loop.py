@@ -133,13 +133,14 @@ class FixedRateLoop:
             values = (m.q1, m.q2, m.q3, m.q4, m.rollspeed, m.pitchspeed, m.yawspeed)
         else:
             values = (m.x, m.y, m.z, m.vx, m.vy, m.vz)
-        if all(math.isfinite(v) for v in values) and (t_v is None or t - t_v <= MAX_STAMP_AHEAD_S):
+        finite = all(math.isfinite(v) for v in values)
+        ahead_s = t - t_v if t_v is not None else 0.0
+        if finite and ahead_s <= MAX_STAMP_AHEAD_S:
             return True
         counters = self.node.link.counters
         counters.implausible += 1
         if counters.implausible <= 3:
-            why = "non-finite values" if t_v is None or t - t_v <= MAX_STAMP_AHEAD_S else \
-                f"stamp {t - t_v:.3f} s ahead of the vehicle clock"
+            why = "non-finite values" if not finite else f"stamp {ahead_s:.3f} s ahead of the vehicle clock"
             self._say(f"implausible {m.get_type()} at {m.time_boot_ms} ms ({why}): refused", warn=True)
         return False
 
@@ -161,12 +162,20 @@ class FixedRateLoop:
             if m.tc1 != 0 and m.ts1 in self._ts1_sent:
                 self._ts1_sent.discard(m.ts1)
                 self.vclock.on_timesync(m.tc1, m.ts1, time.monotonic_ns())
-        elif m.get_type() == "COMMAND_ACK":
-            c = self._cmd
-            if c is not None and m.command == c.cmd and c.result is None:
-                c.result = m.result
+        elif m.get_type() == "COMMAND_ACK" and (c := self._cmd) is not None and m.command == c.cmd \
+                and c.result is None:
+            c.result = m.result  # this clock's own non-blocking command
         else:
-            self.node._on_other(m)
+            self.node._on_other(m)  # everything else, other ACKs too (the node's hand-over waits on them)
+
+    def _hold_setpoint(self, state, ref, t_ms: int) -> None:
+        """One setpoint outside the mission (the pre-stream's first point, the hand-over's hold): the law's
+        output for the propagated state, sent and cached; its thrust feeds the propagator."""
+        node = self.node
+        out = node.output.update(state, ref)
+        node._cached = node.output.encode(node.link.mav, node.target_system, t_ms)
+        node.link.send(node._cached)
+        self.prop.set_thrust(out.thrust_n)
 
     def _handover_pump(self, timeout_s: float) -> None:
         """The node's hand-over (OffboardNode._hand_over) on this clock: receive, and at the control rate send
@@ -181,10 +190,7 @@ class FixedRateLoop:
         while True:
             now = time.monotonic()
             for m in node.link.recv(max(0.0, min(end - now, self.clock.wait_s(now))), 0.0):
-                if m.get_type() == "COMMAND_ACK":
-                    node._on_other(m)  # the hand-over waits on node.acks
-                else:
-                    self._on_message(m, time.monotonic())
+                self._on_message(m, time.monotonic())
                 if m.id in (MSG_ATTITUDE_QUATERNION, MSG_LOCAL_POSITION_NED):
                     node._last_ms = m.time_boot_ms  # the vehicle is talking (_hand_over's silence check)
             now = time.monotonic()
@@ -192,11 +198,8 @@ class FixedRateLoop:
                 t_v = self.vclock.to_vehicle_s(now)
                 state = self.prop.state_at(t_v, now) if t_v is not None else None
                 if state is not None:
-                    out = node.output.update(state, node._hold_ref)
-                    node._cached = node.output.encode(node.link.mav, node.target_system, int(t_v * 1000.0))
-                    node.link.send(node._cached)
+                    self._hold_setpoint(state, node._hold_ref, int(t_v * 1000.0))
                     node.hold_cycles += 1
-                    self.prop.set_thrust(out.thrust_n)
             if now >= end:
                 return
 
@@ -267,11 +270,8 @@ class FixedRateLoop:
             last_state, stale_reported = now, False
             t_ms = int(t_v * 1000.0)
             if self.phase != "mission":
-                out = node.output.update(state, ref0)
-                node._cached = node.output.encode(link.mav, node.target_system, t_ms)
-                link.send(node._cached)
+                self._hold_setpoint(state, ref0, t_ms)
                 self.prestream_setpoints += 1
-                self.prop.set_thrust(out.thrust_n)
                 continue
             t_rel = node.t_rel_s = t_v - node.t_start_s
             if t_rel > node.duration_s:
