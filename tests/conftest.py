@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import signal
@@ -71,3 +72,19 @@ def only_flight(parent: Path) -> Path:
     """The one flight folder that `rctfc fly|control --log-dir PARENT` made under PARENT."""
     (folder,) = [p for p in Path(parent).iterdir() if p.is_dir()]
     return folder
+
+
+def fly_lossy_paper(sim_factory, tmp_path: Path, drop: str, duration_s: float) -> tuple[str, dict]:
+    """The paper mission's first duration_s flown lockstep by `rctfc control` against a simulator that loses
+    `drop` of the controller link's datagrams each way: (flight.csv text, the simulator's report).
+    --link-timeout 5: the identity under loss is tested, not the free-running fallback, which a stall of the
+    controller over 0.5 s on a loaded machine would set off."""
+    report = tmp_path / f"sim-{drop}.json"
+    sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report), "--link-timeout", "5")
+    log = tmp_path / f"log-{drop}"
+    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
+                        "mission/paper_sine.yaml", "--duration", str(duration_s), "--log-folder", str(log)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    sim.stop()
+    return (log / "flight.csv").read_text(), json.loads(report.read_text())

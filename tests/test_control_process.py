@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import ROOT, only_flight
+from conftest import ROOT, fly_lossy_paper, only_flight
 
 DURATION_S = "12"
 
@@ -102,17 +102,9 @@ def test_lockstep_survives_packet_loss_with_a_bit_identical_flight(sim_factory, 
     flight the same, to the last bit, as the loss-free one."""
     csvs, reports = [], []
     for drop in ("0", "0.05"):
-        report = tmp_path / f"sim-{drop}.json"
-        # --link-timeout 5: a stall over 0.5 s on a loaded machine must not start the free-running fallback
-        sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report), "--link-timeout", "5")
-        log = tmp_path / f"log-{drop}"
-        r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
-                            "mission/paper_sine.yaml", "--duration", "3", "--log-dir", str(log)],
-                           cwd=ROOT, capture_output=True, text=True, timeout=120)
-        assert r.returncode == 0, r.stdout + r.stderr
-        sim.stop()
-        csvs.append((only_flight(log) / "flight.csv").read_text())
-        reports.append(json.loads(report.read_text())["counters"])
+        csv, report = fly_lossy_paper(sim_factory, tmp_path, drop, 3.0)
+        csvs.append(csv)
+        reports.append(report["counters"])
     assert reports[1]["dropped"] > 100 and reports[1]["resends"] > 100
     assert reports[0]["dropped"] == 0
     assert csvs[0] == csvs[1]

@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import time
 
-from conftest import ROOT, recv_until
+from conftest import ROOT, fly_lossy_paper, recv_until
 from pymavlink import mavutil
 
 from sim.autopilot import OffboardRule, OffboardSignal
@@ -74,25 +72,11 @@ def test_realtime_air_start_is_held_by_the_autopilot_until_the_controller_comes(
     assert abs(pos.z) < 0.2 and abs(pos.vz) < 0.3
 
 
-def fly_paper(sim_factory, tmp_path, drop: str, *sim_args: str) -> tuple[str, dict]:
-    report = tmp_path / f"sim-{drop}.json"
-    # --link-timeout 5: the identity under loss is tested, not the free-running fallback, which a stall of
-    # the controller over 0.5 s on a loaded CI machine would set off
-    sim = sim_factory("--scenario", "paper", "--drop", drop, "--report", str(report), "--link-timeout", "5", *sim_args)
-    log = tmp_path / f"log-{drop}"
-    r = subprocess.run([sys.executable, "-m", "rctfc", "control", "--arm", "--connect", sim.connect_url,
-                        "mission/paper_sine.yaml", "--duration", "0.6", "--log-folder", str(log)],
-                       cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stdout + r.stderr
-    sim.stop()
-    return (log / "flight.csv").read_text(), json.loads(report.read_text())
-
-
 def test_lockstep_is_bit_identical_from_t0_at_20_and_30_percent_loss(sim_factory, tmp_path):
     """Before, start-up free-ran while OFFBOARD was being requested: 20 % loss cost 0.226 m in z at t = 0.15 s."""
-    ref_csv, _ = fly_paper(sim_factory, tmp_path, "0")
+    ref_csv, _ = fly_lossy_paper(sim_factory, tmp_path, "0", 0.6)
     for drop in ("0.2", "0.3"):
-        csv, rep = fly_paper(sim_factory, tmp_path, drop)
+        csv, rep = fly_lossy_paper(sim_factory, tmp_path, drop, 0.6)
         assert rep["counters"]["dropped"] > 150 and rep["counters"]["resends"] > 150
         rows, ref_rows = csv.splitlines(), ref_csv.splitlines()
         assert rows[1].startswith("0,")  # the first row after the header is t = 0
