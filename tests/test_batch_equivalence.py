@@ -51,7 +51,7 @@ def _fly_both(scs: list, seeds: list[int], name: str, options: dict, traj) -> li
 STAGES = {  # every optional stage of the RCT controller at once (rct_config.py)
     "vel_err_filter_rad_s": 30.0, "rate_err_filter_rad_s": 60.0, "cmd_filter_rad_s": 50.0,
     "vel_err_estimator_rad_s": 20.0, "rate_err_estimator_rad_s": 40.0, "model_delay_s": 0.002,
-    "model_motor_tau_s": 0.01, "preset": "paper", "on_unstable": "warn",
+    "model_motor_tau_s": 0.01, "thrust_estimator_rad_s": 2.0, "preset": "paper", "on_unstable": "warn",
 }
 
 
@@ -84,7 +84,7 @@ def test_batch_matches_scalar_crashes_ground_gusts() -> None:
         tq, torque=(SignalConfig(type="gust", mean=40.0, std=0.05, corr_time_s=0.5), *tq.torque[1:])))
     scs = [base, weak, flip, replace(base, true=base.true.scaled(mass_kg=1.3))]
     seeds = [11, 12, 13, 14]
-    results = _fly_both(scs, seeds, "rct", {}, traj)
+    results = _fly_both(scs, seeds, "rct", {"thrust_estimator_rad_s": 1.0}, traj)  # rho held on the ground
     for i, ref, batch, diff, _k in results:
         assert diff < TOL_M, f"vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
         if ref.crashed:

@@ -31,7 +31,8 @@ def test_paper_noisy_specs_lower_the_velocity_path_and_filter_the_gyro():
     sc, specs = _specs("paper_noisy")
     assert specs["sensor_vel_estimator_rad_s"] == 20.0 and specs["sensor_vel_std_m_s"] == 0.0
     c = make_controller("rct", sc.nominal, 1000, **specs)
-    assert set(c.auto_tuned) == {"vel_err_filter_rad_s", "cmd_filter_rad_s", "g_p", "rate_err_filter_rad_s"}
+    assert set(c.auto_tuned) == {"vel_err_filter_rad_s", "cmd_filter_rad_s", "g_p", "rate_err_filter_rad_s",
+                                "thrust_estimator_rad_s"}
     g = c.config.g_p
     assert 5.0 <= g[0] == g[1] < 20.0 and g[2] == 50.0  # R2: in proportion to the in-band noise
     assert [f.g for f in c.position.filters] == list(g)  # the stages really use the tuned bandwidths
@@ -41,7 +42,7 @@ def test_paper_noisy_specs_lower_the_velocity_path_and_filter_the_gyro():
 def test_gusty_white_velocity_noise_filters_without_lowering_g_p():
     sc, specs = _specs("gusty")
     c = make_controller("rct", sc.nominal, 1000, **specs)
-    assert c.auto_tuned == {"vel_err_filter_rad_s": 30.0, "cmd_filter_rad_s": 30.0}
+    assert c.auto_tuned == {"vel_err_filter_rad_s": 30.0, "cmd_filter_rad_s": 30.0, "thrust_estimator_rad_s": 0.0}
 
 
 def test_explicit_options_fixed_tuning_and_the_paper_preset_win():

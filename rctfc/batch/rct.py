@@ -202,6 +202,8 @@ class BatchRCT:
         self.f_t_min, self.r33_floor = pc._f_t_min, pc._r33_floor
         self.gravity_ff, self.acc_ff, self.xy_measured = pc._gravity_ff, pc._acc_ff, pc._xy_measured
         self.h_max = scalar.desired._h_max
+        tr = pc.thrust_ratio
+        self.tr_a, self.tr_s_min, self.tr_lo, self.tr_hi = tr._a, tr._s_min, tr._lo, tr._hi
         self.rate_mode, self.rate_dt, self.rate_alpha, self.rate_g = dr.mode, dr._dt, dr._alpha, dr._g
         self.a_kp, self.a_kd, self.a_a, self.a_ia, self.a_c = ac.k_p, ac.k_d, ac._a, ac._inv_a, ac._c
         ss = scalar.soft_start  # one schedule for the batch: every vehicle starts at the same cycle
@@ -222,6 +224,7 @@ class BatchRCT:
             f.reset()
         self.soft_start.reset()
         z = np.zeros(self.n)
+        self.rho: Arr | float = 1.0  # rctfc/control/thrust_ratio.py
         self._q_prev: tuple | None = None
         self._w_r = (z, z, z)
         self._w_r_dot = (z, z, z)
@@ -253,7 +256,7 @@ class BatchRCT:
         u1 = (f0z - wz) / (self.a_z * np.maximum(r33, self.r33_floor))  # eq (13)
         u1 = np.maximum(u1, 0.0)
         f_t = self.k_fw * u1
-        k = 1.0 / (self.a_xy * np.maximum(f_t, self.f_t_min))  # eq (26)
+        k = 1.0 / (self.a_xy * self.rho * np.maximum(f_t, self.f_t_min))  # eq (26)
         self._f0 = (f0x, f0y, f0z)
         return u1, f_t, (f0x - wx) * k, (f0y - wy) * k
 
@@ -263,11 +266,17 @@ class BatchRCT:
             up1 = qx * qz + qw * qy
             up2 = qy * qz - qw * qx
         f0x, f0y, f0z = self._f0
-        a_f_t = self.a_xy * self.k_fw * u1
+        a_f_t = self.a_xy * self.rho * self.k_fw * u1
         fx, fy, fz = self.pos_filters
         fx.set_applied(f0x - a_f_t * up1)  # eq (25)
         fy.set_applied(f0y - a_f_t * up2)
-        fz.set_applied(f0z - self.a_z * (1.0 - 2.0 * (qx * qx + qy * qy)) * u1)  # eq (12)
+        s_z = self.a_z * (1.0 - 2.0 * (qx * qx + qy * qy)) * u1
+        fz.set_applied(f0z - s_z)  # eq (12)
+        a = self.tr_a
+        if a > 0.0:  # ThrustRatio.update (T1)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = np.clip(1.0 + fz.v / s_z, self.tr_lo, self.tr_hi)
+            self.rho = np.where(s_z >= self.tr_s_min, self.rho + a * (r - self.rho), self.rho)
 
     # ------------------------------------------------------------------------ desired attitude, rate
     def _desired(self, up1: Arr, up2: Arr) -> tuple:

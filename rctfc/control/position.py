@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from rctfc.control.rct_filter import RCTFilter
 from rctfc.control.state_filter import LowPass, RateEstimator
+from rctfc.control.thrust_ratio import ThrustRatio
 from rctfc.quat import Quat, Vec3
 from rctfc.types import RefSample
 from rctfc.vehicle import VehicleParams
@@ -56,6 +57,7 @@ class PositionControl:
         self._rate_hz = rate_hz
         self.set_rate_filter(0.0)
         self.set_rate_estimator(0.0)
+        self.thrust_ratio = ThrustRatio(0.0, rate_hz, nominal.g_m_s2)
         self.reset()
 
     # ------------------------------------------------------------------------------------ setters
@@ -79,6 +81,12 @@ class PositionControl:
         """Model-based estimate of the velocity error e' (RateEstimator, rad/s, 0 = the measurement)."""
         self._e_rate_est = RateEstimator(w_rad_s, self._rate_hz)
 
+    def set_thrust_estimator(self, w_rad_s: float) -> None:
+        """Bandwidth (rad/s, 0 = nominal k_fw/m) of the specific-thrust estimate rho the x/y model uses
+        (thrust_ratio.py, T1): eqs 25-26 with a_f1 rho f_T."""
+        self.thrust_ratio.set_bandwidth(w_rad_s)
+        self.thrust_ratio.reset()
+
     def set_input_model(self, delay_steps: int, lags_s: tuple[float, ...]) -> None:
         """RCTFilter.set_input_model for every channel (add the rate filter's own lag, 1/w, to lags_s)."""
         for f in self.filters:
@@ -97,6 +105,7 @@ class PositionControl:
             f.reset()
         self._e_rate_lpf.reset()
         self._e_rate_est.reset()
+        self.thrust_ratio.reset()
         self.e: Vec3 = (0.0, 0.0, 0.0)
         self.v: Vec3 = (0.0, 0.0, 0.0)
         self.u1 = 0.0
@@ -134,8 +143,8 @@ class PositionControl:
         if u1 < 0.0:
             u1 = 0.0
         f_t = self._k_fw * u1
-        # eq (26): a_fi f_T u_pi = f0_i - w_des_i
-        k = 1.0 / (self._a_xy * max(f_t, self._f_t_min))
+        # eq (26): a_fi rho f_T u_pi = f0_i - w_des_i (rho: thrust_ratio.py, 1 without the estimate)
+        k = 1.0 / (self._a_xy * self.thrust_ratio.rho * max(f_t, self._f_t_min))
         self.e, self.v = (ex, ey, ez), (vx, vy, vz)
         self.u1, self.f_t = u1, f_t
         self._f0 = (f0x, f0y, f0z)
@@ -150,11 +159,15 @@ class PositionControl:
             up1 = qx * qz + qw * qy
             up2 = qy * qz - qw * qx
         f0x, f0y, f0z = self._f0
-        a_f_t = self._a_xy * self._k_fw * u1
+        tr = self.thrust_ratio
+        a_f_t = self._a_xy * tr.rho * self._k_fw * u1
         fx, fy, fz = self.filters
         fx.set_applied(f0x - a_f_t * up1)  # eq (25)
         fy.set_applied(f0y - a_f_t * up2)
-        fz.set_applied(f0z - self._a_z * (1.0 - 2.0 * (qx * qx + qy * qy)) * u1)  # eq (12)
+        s_z = self._a_z * (1.0 - 2.0 * (qx * qx + qy * qy)) * u1
+        fz.set_applied(f0z - s_z)  # eq (12)
+        if tr.w_rad_s > 0.0:
+            tr.update(s_z, fz.v)  # (T1), for the next cycle
 
 
 def _acc_pred(filters) -> Vec3:  # noqa: ANN001

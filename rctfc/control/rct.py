@@ -82,6 +82,7 @@ class RCTController:
         self.position.set_rate_filter(cfg.vel_err_filter_rad_s)
         self.position.set_input_model(delay, (cfg.model_motor_tau_s, _lag_s(cfg.vel_err_filter_rad_s)))
         self.position.set_rate_estimator(cfg.vel_err_estimator_rad_s)
+        self.position.set_thrust_estimator(cfg.thrust_estimator_rad_s)
         self.attitude.set_rate_estimator(cfg.rate_err_estimator_rad_s)
         self.attitude.set_rate_filter(cfg.rate_err_filter_rad_s)
         self.attitude.set_input_model(delay, (cfg.model_motor_tau_s, _lag_s(cfg.rate_err_filter_rad_s)))

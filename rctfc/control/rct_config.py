@@ -34,7 +34,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "pos_kp": (2.0, 2.0, 10.0), "pos_kd": (1.0, 1.0, 25.0), "g_tau": (500.0, 500.0, 100.0),
         "acc_ff": False, "vel_err_filter_rad_s": 0.0, "rate_err_filter_rad_s": 0.0, "att_filter_rad_s": 0.0,
         "cmd_filter_rad_s": 0.0, "vel_err_estimator_rad_s": 0.0, "rate_err_estimator_rad_s": 0.0,
-        "stability_rho": (0.5, 2.0), "att_soft_start_scale": 1.0,
+        "stability_rho": (0.5, 2.0), "att_soft_start_scale": 1.0, "thrust_estimator_rad_s": 0.0,
     },
 }
 
@@ -140,6 +140,10 @@ class RCTConfig:
         "predicted with the applied input and the RCT's Delta estimate, corrected at this rate")
     rate_err_estimator_rad_s: float = _f(
         0.0, "the same for the attitude rate error e_w (rad/s, 0 = measured)")
+    thrust_estimator_rad_s: float = _f(
+        1.0, "bandwidth (rad/s; 0 = the nominal k_fw/m, paper preset) of the estimate of the true/nominal specific "
+        "thrust that the x/y model (eqs 25-26) uses, from the vertical RCT's Delta (rctfc/control/thrust_ratio.py); "
+        "tuning=auto turns it off where the stated velocity noise needs the x/y filters (R4)")
     att_filter_rad_s: float = _f(
         10.0, "complementary attitude filter bandwidth (rad/s, 0 = raw attitude): gyro-propagated, pulled to the "
         "measured attitude at this rate")
@@ -234,7 +238,7 @@ class RCTConfig:
             if len(v) != 3 or not all(math.isfinite(x) and x > 0.0 for x in v):
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 3 finite numbers > 0)")
         for name in ("vel_err_filter_rad_s", "rate_err_filter_rad_s", "att_filter_rad_s", "cmd_filter_rad_s",
-                     "vel_err_estimator_rad_s", "rate_err_estimator_rad_s",
+                     "vel_err_estimator_rad_s", "rate_err_estimator_rad_s", "thrust_estimator_rad_s",
                      "model_delay_s", "model_motor_tau_s", "att_soft_start_s", "att_soft_start_ramp_s",
                      "sensor_pos_std_m", "sensor_vel_std_m_s",
                      "sensor_vel_estimator_rad_s", "sensor_rate_std_rad_s"):

@@ -18,10 +18,13 @@ sensing (all specs 0) and mocap-grade sensing leave every default as it is. Per 
        noise output p Phi e' grows with g, so the x/y compensator's bandwidth falls in proportion to the
        in-band velocity noise;
   (R3) k_d,roll sigma_w > ANG_ACC_NOISE_MAX_RAD_S2 (sigma_w: stated rate noise): low-pass e_w at
-       W_RATE_RAD_S (rate_err_filter_rad_s; the RCT's input model carries the filter's lag).
+       W_RATE_RAD_S (rate_err_filter_rad_s; the RCT's input model carries the filter's lag);
+  (R4) where R1 applies, the specific-thrust estimate is off (thrust_estimator_rad_s = 0): on a heavy plant
+       it raises the tilt per unit of commanded acceleration by 1 / rho, and with it the velocity noise
+       that reaches q^r (rctfc/control/thrust_ratio.py).
 The thresholds are set so that the rules switch on only where the default saturates (measured on the
 shipped scenarios, docs/rct_controller.md "Targets"): paper, paper_delay, paper_lag (exact state) and
-paper_mocap keep the defaults; paper_noisy gets R1-R3; gusty (white 2 cm/s velocity noise) R1 only.
+paper_mocap keep the defaults; paper_noisy gets R1-R4; gusty (white 2 cm/s velocity noise) R1 and R4.
 An option the caller set to other than its default value is left as set.
 """
 
@@ -65,7 +68,7 @@ def velocity_noise(pos_std_m: float, vel_std_m_s: float, w_e_rad_s: float, rate_
 
 
 def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
-    """The option changes rules R1-R3 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
+    """The option changes rules R1-R4 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
     from rctfc.control.rct_config import RCTConfig
 
     if cfg.tuning != "auto" or cfg.preset != "default":
@@ -81,6 +84,8 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
             out["vel_err_filter_rad_s"] = W_VEL_RAD_S
         if cfg.cmd_filter_rad_s == d.cmd_filter_rad_s:
             out["cmd_filter_rad_s"] = W_VEL_RAD_S
+        if cfg.thrust_estimator_rad_s == d.thrust_estimator_rad_s:  # R4
+            out["thrust_estimator_rad_s"] = 0.0
     if sigma_b > SIGMA_B_REF_M_S and cfg.g_p == d.g_p:  # R2
         g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b)
         out["g_p"] = (g, g, cfg.g_p[2])
