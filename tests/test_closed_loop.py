@@ -94,9 +94,10 @@ def paper_runs(paper):
 
 
 def test_default_tracks_the_paper_scenario_within_a_centimetre(paper_runs):
-    """Issue 12 target: 3D RMS <= 0.010 m (measured 0.0088 m: 6.2 / 6.2 / 0.2 mm), no saturation."""
+    """Issue 12 target: 3D RMS <= 0.010 m, no saturation. Measured 0.0041 m (2.7 / 2.9 / 1.0 mm) with the
+    specific-thrust estimate, 0.0088 m without it: <= 0.006 m pins the estimate's share."""
     r = paper_runs["default"]
-    assert r.crashed is None and math.sqrt(sum(x * x for x in r.rms_m)) <= 0.010, r.rms_m
+    assert r.crashed is None and math.sqrt(sum(x * x for x in r.rms_m)) <= 0.006, r.rms_m
     assert r.saturation_fraction == 0.0
 
 

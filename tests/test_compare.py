@@ -28,7 +28,7 @@ def test_compare_short_run_rct_beats_rct_off_and_writes_table_and_figures(tmp_pa
         assert on["att_err_rms_deg"] < off["att_err_rms_deg"]
         # saturation and chatter beside the RMS; the paper scenario is flown quietly
         assert on["saturated_pct"] < 1.0 and on["cmd_step_rms"] < 2.0 * off["cmd_step_rms"] + 1e-4
-    # the default is more accurate than the paper preset (measured in-process: 0.0088 vs 0.048 m over 30 s)
+    # the default is more accurate than the paper preset (measured in-process: 0.0041 vs 0.048 m over 30 s)
     assert runs["RCT on"]["metrics"]["rms_norm_m"] < runs["RCT on, paper preset"]["metrics"]["rms_norm_m"]
     table = (out / "results.md").read_text()
     assert table.count("\n| ") >= 7 and "RCT off" in table and "saturated [% cycles] | chatter" in table

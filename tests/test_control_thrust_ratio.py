@@ -69,7 +69,7 @@ def test_in_closed_loop_rho_finds_the_true_ratio(k_fw: float, mass: float):
 
 
 def test_on_by_default_off_in_the_paper_preset_and_where_r1_filters_the_velocity():
-    """tuning=auto R4: the stated white 2 cm/s velocity noise of gusty (R1) turns the estimate off."""
+    """tuning=auto R4: the stated white 2 cm/s velocity noise of gusty (R1 without R2) turns it off."""
     nominal = load_scenario("paper").nominal
     assert make_controller("rct", nominal, 1000).position.thrust_ratio.w_rad_s == 1.0
     assert make_controller("rct", nominal, 1000, preset="paper").position.thrust_ratio.w_rad_s == 0.0

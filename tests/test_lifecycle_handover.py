@@ -63,5 +63,8 @@ def test_end_of_mission_hand_over_is_confirmed_on_a_lossy_real_time_link(sim_fac
     rep = json.loads(report.read_text())
     summary = json.loads((tmp_path / "log" / "run.json").read_text())["summary"]
     assert summary["outcome"] == "flown"
-    assert summary["handover"].startswith("confirmed in mode 4.6"), summary["handover"]
-    assert rep["failsafes"] == 0 and rep["mode"] == "AUTO.LAND"
+    # confirmed: AUTO.LAND acked and shown by a HEARTBEAT, or (the 2 s takeoff barely off the ground, its
+    # LAND acks lost) already landed and disarmed by the vehicle; never the OFFBOARD-loss failsafe
+    handover = summary["handover"]
+    assert handover.startswith(("confirmed in mode 4.6", "vehicle disarmed")), handover
+    assert rep["failsafes"] == 0 and (rep["mode"] == "AUTO.LAND" or handover.startswith("vehicle disarmed"))

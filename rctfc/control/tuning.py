@@ -19,12 +19,15 @@ sensing (all specs 0) and mocap-grade sensing leave every default as it is. Per 
        in-band velocity noise;
   (R3) k_d,roll sigma_w > ANG_ACC_NOISE_MAX_RAD_S2 (sigma_w: stated rate noise): low-pass e_w at
        W_RATE_RAD_S (rate_err_filter_rad_s; the RCT's input model carries the filter's lag);
-  (R4) where R1 applies, the specific-thrust estimate is off (thrust_estimator_rad_s = 0): on a heavy plant
-       it raises the tilt per unit of commanded acceleration by 1 / rho, and with it the velocity noise
-       that reaches q^r (rctfc/control/thrust_ratio.py).
+  (R4) the specific-thrust estimate (rctfc/control/thrust_ratio.py) raises the tilt per unit of commanded
+       acceleration by 1 / rho on a heavy plant (rho < 1), and with it the velocity noise that reaches q^r.
+       Where R2 lowers g_p, R2 budgets for the heaviest plant of the stated uncertainty u
+       (stability_uncertainty): g_p times rho_min = (1 - u) / (1 + u). Where R1 applies without R2 (white
+       velocity noise above the band, filtered with lag), the estimate is off (thrust_estimator_rad_s = 0).
 The thresholds are set so that the rules switch on only where the default saturates (measured on the
 shipped scenarios, docs/rct_controller.md "Targets"): paper, paper_delay, paper_lag (exact state) and
-paper_mocap keep the defaults; paper_noisy gets R1-R4; gusty (white 2 cm/s velocity noise) R1 and R4.
+paper_mocap keep the defaults; paper_noisy gets R1-R3 with R4's g_p budget; gusty (white 2 cm/s velocity
+noise) R1 with the estimate off.
 An option the caller set to other than its default value is left as set.
 """
 
@@ -79,15 +82,19 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     _, kd_pos = cfg.position_gains()
     _, kd_att = cfg.attitude_gains()
     out: dict[str, Any] = {}
-    if kd_pos[0] * sigma_v > ACC_NOISE_MAX_M_S2:  # R1
+    r1 = kd_pos[0] * sigma_v > ACC_NOISE_MAX_M_S2
+    r2 = sigma_b > SIGMA_B_REF_M_S
+    if r1:
         if cfg.vel_err_filter_rad_s == d.vel_err_filter_rad_s:
             out["vel_err_filter_rad_s"] = W_VEL_RAD_S
         if cfg.cmd_filter_rad_s == d.cmd_filter_rad_s:
             out["cmd_filter_rad_s"] = W_VEL_RAD_S
-        if cfg.thrust_estimator_rad_s == d.thrust_estimator_rad_s:  # R4
+        if not r2 and cfg.thrust_estimator_rad_s == d.thrust_estimator_rad_s:  # R4
             out["thrust_estimator_rad_s"] = 0.0
-    if sigma_b > SIGMA_B_REF_M_S and cfg.g_p == d.g_p:  # R2
-        g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b)
+    if r2 and cfg.g_p == d.g_p:  # R2
+        u = cfg.stability_uncertainty
+        rho_min = (1.0 - u) / (1.0 + u) if cfg.thrust_estimator_rad_s > 0.0 else 1.0  # R4
+        g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b * rho_min)
         out["g_p"] = (g, g, cfg.g_p[2])
     if kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2:  # R3
         if cfg.rate_err_filter_rad_s == d.rate_err_filter_rad_s:
