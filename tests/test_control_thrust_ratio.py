@@ -3,7 +3,11 @@ closed loop it converges to the plant's true (k_fw / m) / (k_fw^N / m^N), and wh
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
@@ -14,6 +18,7 @@ from rctfc.study.common import PAPER_MISSION, load_trajectory
 from sim.scenario import load_scenario
 
 G = 9.81
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_one_step_moves_rho_towards_one_plus_v_over_s():
@@ -78,3 +83,16 @@ def test_on_by_default_off_in_the_paper_preset_and_where_r1_filters_the_velocity
     assert noisy.position.thrust_ratio.w_rad_s == 0.0
     kept = make_controller("rct", nominal, 1000, sensor_vel_std_m_s=0.02, thrust_estimator_rad_s=2.0)
     assert kept.position.thrust_ratio.w_rad_s == 2.0  # an option set by the caller is left as set
+
+
+def test_a_real_flight_reports_the_estimate_in_run_json(tmp_path):
+    """Through the real simulator and controller processes (lockstep): the paper scenario's true plant is
+    1.4x heavier with the nominal k_fw, so rho = 1/1.4; run.json's controller_estimates reports it."""
+    r = subprocess.run([sys.executable, "-m", "rctfc", "fly", "mission/paper_sine.yaml", "--scenario", "paper",
+                        "--duration", "12", "--log-dir", str(tmp_path)], cwd=ROOT, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    (run,) = tmp_path.glob("*/run.json")
+    est = json.loads(run.read_text())["summary"]["controller_estimates"]
+    assert est["thrust_estimator_rad_s"] == 1.0
+    assert est["thrust_ratio_rho"] == pytest.approx(1.0 / 1.4, rel=0.05)

@@ -51,6 +51,8 @@ def test_true_state_errors_beside_the_measured_ones(gusty_flight):
     # gusty's position sensor noise inflates the measured z error; the truth does not see it
     assert true["rms_m"]["z"] < 0.7 * measured["rms_m"]["z"], (true, measured)
     assert "(measured state)" in out and "(true state)" in out
+    # tuning=auto R4: gusty's white velocity noise turns the specific-thrust estimate off (rho stays 1)
+    assert summary["controller_estimates"] == {"thrust_ratio_rho": 1.0, "thrust_estimator_rad_s": 0.0}
 
 
 def test_truth_stream_has_one_row_per_control_step(gusty_flight):

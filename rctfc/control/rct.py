@@ -133,6 +133,12 @@ class RCTController:
         self.mixer.reset()
         self.soft_start.reset()
 
+    def estimates(self) -> dict[str, float]:
+        """What the controller has learned (run.json `controller_estimates`): the specific-thrust ratio rho
+        (true/nominal k_fw/m, thrust_ratio.py; 1 while its estimate is off) and its bandwidth."""
+        tr = self.position.thrust_ratio
+        return {"thrust_ratio_rho": tr.rho, "thrust_estimator_rad_s": tr.w_rad_s}
+
     # ----------------------------------------------------------------------------------- update
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
         state = self.att_filter.update(state)
@@ -161,7 +167,7 @@ class RCTController:
             "v_p_x": vp[0], "v_p_y": vp[1], "v_p_z": vp[2],
             "v_a_x": va[0], "v_a_y": va[1], "v_a_z": va[2],
             "f_t_n": f_t, "tilt_limited": 1.0 if des.limited else 0.0,
-            "sat_count": float(mix.saturation_count),
+            "sat_count": float(mix.saturation_count), "thrust_ratio_rho": pos.thrust_ratio.rho,
         }
         return ControlOutput(c, mix.saturated, f_t, q_r, extra)
 

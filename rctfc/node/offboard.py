@@ -545,8 +545,15 @@ class OffboardNode:
             "link": self.health.summary(),
             "events": self.events[-20:],
             **self.extra_summary,
+            "controller_estimates": _estimates(self.controller),
             "link_counters": self.link.counters.as_dict() if self.link is not None else None,
         }
+
+
+def _estimates(controller) -> dict:  # noqa: ANN001
+    """What the controller learned in flight (e.g. the RCT's specific-thrust ratio rho), for run.json."""
+    f = getattr(controller, "estimates", None)
+    return f() if callable(f) else {}
 
 
 def _is_autopilot_heartbeat(m) -> bool:
