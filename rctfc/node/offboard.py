@@ -55,6 +55,7 @@ PX4_AUTO_LAND = (4, 6)
 FRAME_LOCAL_NED = 1
 PROGRESS_PERIOD_S = 0.2  # mission time between progress callbacks
 TIMESYNC_PERIOD_S = 0.2  # wall: round-trip samples for the link health (node/health.py)
+TIMESYNC_FIRST_S = 0.05  # wall: the period until the first 5 round trips are in
 HEALTH_RATE_HZ = 5.0  # mission and loop-health NAMED_VALUE_FLOATs for ground stations, mission time
 ATTITUDE_TARGET_RATES_IGNORED = 0b111  # ATTITUDE_TARGET_TYPEMASK: body roll, pitch and yaw rates not given
 
@@ -275,7 +276,8 @@ class OffboardNode:
                 next_hb = now + 1.0
             if now >= next_ts:  # TIMESYNC: round-trip time and the vehicle clock (telemetry age)
                 self.link.send(self.link.mav.timesync_encode(0, self.health.timesync_request(time.monotonic_ns())))
-                next_ts = now + TIMESYNC_PERIOD_S
+                # faster until 5 round trips are in: a short lockstep flight lasts well under a second of wall
+                next_ts = now + (TIMESYNC_FIRST_S if len(self.health.rtt_s) < 5 else TIMESYNC_PERIOD_S)
             if self.crash:
                 raise FlightError(f"vehicle crashed: {self.crash}")
             if self.failsafes:
