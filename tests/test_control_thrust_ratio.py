@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -69,7 +68,7 @@ def test_in_closed_loop_rho_finds_the_true_ratio(k_fw: float, mass: float):
     assert max(abs(r / true_rho - 1.0) for r in rho) < 0.08
     assert abs(true_rho - 1.0) > 0.3  # the test plant really is off nominal
     off = make_controller("rct", sc.nominal, 1000, thrust_estimator_rad_s=0.0)
-    run_closed_loop(replace(sc), off, traj, 2.0, t_from_s=1.0)
+    run_closed_loop(sc, off, traj, 2.0, t_from_s=1.0)
     assert off.position.thrust_ratio.rho == 1.0
 
 

@@ -74,6 +74,11 @@ def fly_processes(job: tuple[str, str, bool]) -> dict[str, Any]:
             "saturated_pct": tr.get("saturated_pct"), "cmd_step_rms": tr.get("cmd_step_rms")}
 
 
+def _fmt(x: Any, fmt: str) -> str:
+    """A number of a run.json summary, or "-" where the flight left none."""
+    return format(x, fmt) if isinstance(x, float) else "-"
+
+
 def processes_markdown(rows: list[dict[str, Any]]) -> str:
     off = {(r["scenario"], r["mission"]): r["cmd_step_rms"] for r in rows if r["controller"] == "RCT off"}
     out = ["| scenario | mission | controller | 3D RMS true [m] | 3D RMS measured [m] | saturated [% cycles] | chatter "
@@ -81,13 +86,9 @@ def processes_markdown(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         base = off.get((r["scenario"], r["mission"]))
         ratio = f"{r['cmd_step_rms'] / base:.2f}" if base and r["cmd_step_rms"] is not None else ""
-
-        def f(x: Any, fmt: str) -> str:
-            return format(x, fmt) if isinstance(x, float) else "-"
-
-        out.append(f"| {r['scenario']} | {r['mission']}.yaml | {r['controller']} | {f(r['rms_norm_true_m'], '.4f')} | "
-                   f"{f(r['rms_norm_measured_m'], '.4f')} | {f(r['saturated_pct'], '.2f')} | "
-                   f"{f(r['cmd_step_rms'], '.5f')} | {ratio} | {r['outcome']} |")
+        out.append(f"| {r['scenario']} | {r['mission']}.yaml | {r['controller']} | "
+                   f"{_fmt(r['rms_norm_true_m'], '.4f')} | {_fmt(r['rms_norm_measured_m'], '.4f')} | "
+                   f"{_fmt(r['saturated_pct'], '.2f')} | {_fmt(r['cmd_step_rms'], '.5f')} | {ratio} | {r['outcome']} |")
     return "\n".join(out) + "\n"
 
 

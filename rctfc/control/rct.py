@@ -167,7 +167,7 @@ class RCTController:
             "v_p_x": vp[0], "v_p_y": vp[1], "v_p_z": vp[2],
             "v_a_x": va[0], "v_a_y": va[1], "v_a_z": va[2],
             "f_t_n": f_t, "tilt_limited": 1.0 if des.limited else 0.0,
-            "sat_count": float(mix.saturation_count), "thrust_ratio_rho": pos.thrust_ratio.rho,
+            "sat_count": float(mix.saturation_count),
         }
         return ControlOutput(c, mix.saturated, f_t, q_r, extra)
 
