@@ -150,6 +150,7 @@ def run_closed_loop(
     rig = scenario.make_rig(seed, ctrl_hz)  # plant + transport delays + sensors, as the simulator process
     plant = rig.plant
     controller.reset()
+    set_landed = getattr(controller, "set_landed", None)
     rec_t, rec_ref, rec_pos, rec_vel, rec_q, rec_w, rec_qr, rec_c, rec_sat = ([] for _ in range(9))
     rec_extra: dict[str, list[float]] = {k: [] for k in extra_keys}
     crashed, crash_t = None, None
@@ -158,6 +159,8 @@ def run_closed_loop(
         t = k / ctrl_hz
         true_state = plant.vehicle_state()
         ref = trajectory.sample(t)
+        if set_landed is not None:
+            set_landed(plant.on_ground)  # the simulator's land detector (EXTENDED_SYS_STATE), every cycle
         out = controller.update(rig.measure(), ref)
         rig.command(out.rotor_cmd)
         rec_t.append(t)

@@ -4,6 +4,7 @@ over 10 s, for each controller, with saturation, motor lag, gusts, ground contac
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -111,3 +112,20 @@ def test_batch_matches_scalar_realism(scenario: str) -> None:
     for i, ref, _batch, diff, _k in _fly_both(scs, [d["plant_seed"] for d in ds], "rct", options, traj):
         assert diff < TOL_M, f"{scenario} vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
         assert not ref.crashed
+
+
+def test_batch_matches_scalar_ground_start_hold() -> None:
+    """Take-off from the ground (gusty): the ground hold (rctfc/control/ground_hold.py) per vehicle, with
+    the input model's delay and lags restarting at each vehicle's own lift-off."""
+    traj = load_trajectory(Path(__file__).resolve().parents[1] / "mission" / "gusty_sine.yaml")
+    base = load_scenario("gusty")
+    scs = [base, replace(base, true=base.true.scaled(mass_kg=1.25)),
+           replace(base, true=base.true.scaled(k_fw_n_s2=1.3))]
+    options = {**stated_sensor_options(base.sensors), "model_delay_s": 0.002, "model_motor_tau_s": 0.01,
+               "rate_err_filter_rad_s": 60.0, "thrust_estimator_rad_s": 1.0}
+    lift = []
+    for i, ref, _batch, diff, _k in _fly_both(scs, [21, 22, 23], "rct", options, traj):
+        assert diff < TOL_M, f"vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
+        lift.append(int(np.argmax(-ref.pos[:, 2] > 1e-12)))
+        assert not ref.crashed
+    assert min(lift) > 100 and len(set(lift)) == 3  # each stood a while and lifted off at its own cycle

@@ -87,6 +87,7 @@ def run_batch(
     dt_phys = 1.0 / physics_rate_hz
     steps = int(round(duration_s * control_rate_hz))
     controller.reset()
+    set_landed = getattr(controller, "set_landed", None)
     sq = np.zeros((3, n))
     mx = np.zeros((3, n))
     max_norm = np.zeros(n)
@@ -112,6 +113,8 @@ def run_batch(
         if float32_state:
             m_pos, m_vel, m_q, m_w = f32((*m_pos, *m_vel, *m_q, *m_w))
         ref = trajectory.sample(t)
+        if set_landed is not None:
+            set_landed(plant.on_ground)  # as rctfc.closed_loop: the simulator's land detector
         c, sat, q_r = controller.update(m_pos, m_vel, m_q, m_w, ref)
         rig.command(c)
         # metrics of sample k (true state at t_k), for vehicles not crashed before t_k

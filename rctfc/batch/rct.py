@@ -45,16 +45,23 @@ class BatchRCTFilter:
         self._delay: deque | None = None
         self._lag_y: list = []
         self.primed = False
+        self.fresh: Arr | None = None  # vehicles whose input model restarts at the next update
 
     def _model(self, w: Arr) -> Arr:
+        fresh = self.fresh
         if self.delay_steps:
             if self._delay is None:
                 self._delay = deque([w] * self.delay_steps)
+            elif fresh is not None:  # vehicles released last cycle start their input model anew
+                self._delay = deque(np.where(fresh, w, x) for x in self._delay)
             self._delay.append(w)
             w = self._delay.popleft()
         lag_y = self._lag_y
         if not lag_y:
             lag_y.extend([w] * len(self.lag_a))
+        elif fresh is not None:
+            lag_y[:] = [np.where(fresh, w, y) for y in lag_y]
+        self.fresh = None
         for i, a in enumerate(self.lag_a):
             lag_y[i] = w = a * lag_y[i] + (1.0 - a) * w
         return w
@@ -87,6 +94,19 @@ class BatchRCTFilter:
         else:
             self.v = self.w2 - g * g * (x - 2.0 * self.r1 + self.r2)
         return self.v
+
+    def hold(self, held: Arr, released: Arr) -> None:
+        """RCTFilter.set_enabled per vehicle after this cycle's update (ground_hold.py): v = 0 where held;
+        where released this cycle the scalar filter restarts (reset, then primed on this sample)."""
+        if not self.enabled:
+            return
+        z = np.zeros(self.n)
+        self.v = np.where(held | released, 0.0, self.v)
+        if np.any(released):
+            x = self.x
+            self.r1, self.r2 = np.where(released, x, self.r1), np.where(released, x, self.r2)
+            self.w1, self.w2 = np.where(released, z, self.w1), np.where(released, z, self.w2)
+            self.fresh = released if self.fresh is None else (self.fresh | released)
 
 
 class BatchLowPass:
@@ -216,7 +236,28 @@ class BatchRCT:
         self.cmd_filter = BatchLowPass(scalar.cmd_filter)
         self.prioritized, self.w2_min, self.w2_max, self.inv_w2_max = (
             mx._prioritized, mx._w2_min, mx._w2_max, mx._inv_w2_max)
+        self.liftoff_m = scalar.ground.liftoff_m
+        self.g_reported = np.zeros(n, dtype=bool)
         self.reset()
+
+    def set_landed(self, landed: Arr) -> None:
+        """GroundHold.set_landed per vehicle (G1, G2)."""
+        landed = np.asarray(landed, dtype=bool)
+        start = landed & ~self.g_reported
+        self.g_held = (self.g_held | start) & landed
+        self.g_z0 = np.where(start, np.nan, self.g_z0)
+        self.g_reported = landed.copy()
+
+    def _ground(self, z: Arr) -> tuple[Arr, Arr]:
+        """GroundHold.update per vehicle -> (held this cycle, released this cycle)."""
+        unset = self.g_held & np.isnan(self.g_z0)
+        self.g_z0 = np.where(unset, z, self.g_z0)
+        with np.errstate(invalid="ignore"):
+            self.g_held &= ~(~unset & (self.g_z0 - z > self.liftoff_m))
+        held = self.g_held.copy()
+        released = self.held & ~held
+        self.held = held
+        return held, released
 
     def reset(self) -> None:
         for f in (*self.pos_filters, *self.att_filters, self.p_lpf, self.p_est, self.a_lpf, self.a_est,
@@ -224,6 +265,9 @@ class BatchRCT:
             f.reset()
         self.soft_start.reset()
         z = np.zeros(self.n)
+        self.g_held = self.g_reported.copy()  # rctfc/control/ground_hold.py (G1, G2), per vehicle
+        self.g_z0 = np.full(self.n, np.nan)
+        self.held = np.zeros(self.n, dtype=bool)
         self.rho: Arr | float = 1.0  # rctfc/control/thrust_ratio.py
         self._q_prev: tuple | None = None
         self._w_r = (z, z, z)
@@ -242,6 +286,10 @@ class BatchRCT:
         vx = fx.update(ex, edx)  # eq (27)
         vy = fy.update(ey, edy)
         vz = fz.update(ez, edz)  # eqs (15)-(16)
+        if self._hold is not None:  # rctfc/control/ground_hold.py
+            fx.hold(*self._hold)
+            fy.hold(*self._hold)
+            vx, vy = fx.v, fy.v
         kp, kd = self.p_kp, self.p_kd
         wx = -kp[0] * ex - kd[0] * edx + vx
         wy = -kp[1] * ey - kd[1] * edy + vy
@@ -276,7 +324,10 @@ class BatchRCT:
         if a > 0.0:  # ThrustRatio.update (T1)
             with np.errstate(divide="ignore", invalid="ignore"):
                 r = np.clip(1.0 + fz.v / s_z, self.tr_lo, self.tr_hi)
-            self.rho = np.where(s_z >= self.tr_s_min, self.rho + a * (r - self.rho), self.rho)
+            on = s_z >= self.tr_s_min
+            if self._hold is not None:
+                on &= ~self._hold[0]
+            self.rho = np.where(on, self.rho + a * (r - self.rho), self.rho)
 
     # ------------------------------------------------------------------------ desired attitude, rate
     def _desired(self, up1: Arr, up2: Arr) -> tuple:
@@ -365,6 +416,10 @@ class BatchRCT:
         vx = fx.update(eqx, wx_e)  # eq (31)
         vy = fy.update(eqy, wy_e)
         vz = fz.update(eqz, wz_e)
+        if self._hold is not None:
+            for f in self.att_filters:
+                f.hold(*self._hold)
+            vx, vy, vz = fx.v, fy.v, fz.v
         kp, kd, ia = self.a_kp, self.a_kd, self.a_ia
         u2 = (-kp[0] * eqx - kd[0] * wx_e + vx - f0x) * ia[0]  # eq (29)
         u3 = (-kp[1] * eqy - kd[1] * wy_e + vy - f0y) * ia[1]
@@ -382,6 +437,8 @@ class BatchRCT:
     # ------------------------------------------------------------------------------------- update
     def update(self, pos: tuple, vel: tuple, q: tuple, omega: tuple, ref: RefSample) -> tuple:
         q = self.att_filter.update(q, omega)
+        held, released = self._ground(pos[2])
+        self._hold = (held, released) if np.any(held | released) else None
         u1, _f_t, up1, up2 = self._position(pos, vel, q, ref)
         if self.cmd_filter.w_rad_s > 0.0:
             u1, up1, up2 = self.cmd_filter.update(u1, up1, up2)

@@ -24,6 +24,7 @@ from typing import Any
 
 from rctfc.control.attitude import AttitudeControl
 from rctfc.control.desired_attitude import DesiredAttitude, DesiredRate
+from rctfc.control.ground_hold import GroundHold
 from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
 from rctfc.control.rct_config import RCTConfig
@@ -76,6 +77,9 @@ class RCTController:
         k0 = cfg.att_soft_start_scale if cfg.rct_enabled else 1.0
         self.soft_start = SoftStart(rate, k0, cfg.att_soft_start_s, cfg.att_soft_start_ramp_s)
         self.mixer = Mixer(nominal, cfg.mixer)
+        self.ground = GroundHold()
+        self._rct_on = cfg.rct_enabled
+        self._held = False
         self.att_filter = AttitudeFilter(rate, cfg.att_filter_rad_s)
         self.cmd_filter = LowPass(cfg.cmd_filter_rad_s, rate)
         delay = round(cfg.model_delay_s * rate)
@@ -120,10 +124,26 @@ class RCTController:
     # ---------------------------------------------------------------------------------- setters
     def set_rct_enabled(self, enabled: bool) -> None:
         """Robust compensators on/off (the paper's comparison); switching on starts them fresh."""
-        self.position.set_rct_enabled(enabled)
-        self.attitude.set_rct_enabled(enabled)
+        self._rct_on = bool(enabled)
+        self.position.filters[2].set_enabled(enabled)
+        self._apply_hold()
+
+    def set_landed(self, landed: bool) -> None:
+        """The land detector's report (ground_hold.py, G1-G2): on the ground the attitude and x/y
+        compensators and the specific-thrust estimate are held."""
+        self.ground.set_landed(landed)
+
+    def _apply_hold(self) -> None:
+        on = self._rct_on and not self._held
+        for f in (*self.attitude.filters, *self.position.filters[:2]):
+            f.set_enabled(on)
+        self.position.thrust_ratio.held = self._held
 
     def reset(self) -> None:
+        self.ground.reset()
+        if self._held:
+            self._held = False
+            self._apply_hold()
         self.att_filter.reset()
         self.cmd_filter.reset()
         self.position.reset()
@@ -143,6 +163,9 @@ class RCTController:
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
         state = self.att_filter.update(state)
         q = state.quat
+        if self.ground.update(state.pos_ned_m[2]) != self._held:  # (G1, G2)
+            self._held = not self._held
+            self._apply_hold()
         pos = self.position
         u1, f_t, up1, up2 = pos.update(state.pos_ned_m, state.vel_ned_m_s, q, ref)
         if self.cmd_filter.w_rad_s > 0.0:

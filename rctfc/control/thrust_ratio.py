@@ -54,11 +54,12 @@ class ThrustRatio:
 
     def reset(self) -> None:
         self.rho = 1.0
+        self.held = False  # on the ground (ground_hold.py): the ground carries part of the weight
 
     def update(self, s_applied: float, v_z: float) -> float:
         """s_applied = a_f3^N r33 u1 of the applied u1 (m/s^2), v_z the vertical RCT output (m/s^2)."""
         a = self._a
-        if a > 0.0 and s_applied >= self._s_min:
+        if a > 0.0 and s_applied >= self._s_min and not self.held:
             r = 1.0 + v_z / s_applied  # (T1)
             r = self._lo if r < self._lo else (self._hi if r > self._hi else r)
             self.rho += a * (r - self.rho)

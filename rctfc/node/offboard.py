@@ -455,6 +455,9 @@ class OffboardNode:
                 self.crash = text
         elif mtype == "EXTENDED_SYS_STATE":
             self.landed = m.landed_state == 1
+            set_landed = getattr(self.controller, "set_landed", None)
+            if set_landed is not None:  # the RCT holds its attitude and x/y compensators on the ground
+                set_landed(self.landed)
 
     def _on_heartbeat(self, m) -> None:
         """Armed state and mode from every HEARTBEAT. In the mission, once OFFBOARD has been confirmed by one

@@ -54,6 +54,9 @@ class Float32Link:
     def reset(self) -> None:
         self.controller.reset()
 
+    def __getattr__(self, name: str) -> Any:  # the rest of the controller's interface (set_landed, ...)
+        return getattr(self.controller, name)
+
     def update(self, state: Any, ref: Any) -> Any:
         from rctfc.types import VehicleState
 
