@@ -11,6 +11,7 @@ import pytest
 from rctfc.closed_loop import SineReference, run_closed_loop, septic_blend
 from rctfc.control import make_controller
 from rctfc.control.rct_config import PAPER_EQ16_OPTIONS
+from rctfc.control.tuning import stated_sensor_options
 from rctfc.errors import InputError
 from rctfc.quat import from_euler
 from rctfc.types import ControlOutput, RefSample, VehicleState
@@ -184,15 +185,20 @@ class Takeoff:
 
 
 def test_defaults_fly_the_gusty_scenario_from_the_ground():
-    """Gusts, per-parameter uncertainty, 20 ms motor lag and sensor noise, taking off from the ground."""
+    """Gusts, per-parameter uncertainty, 20 ms motor lag and sensor noise, taking off from the ground. The
+    default as every flight path builds it: told the scenario's sensor specs (tuning=auto, its R1 filters).
+    Without them the loop is on the edge in this noise: over seeds 0-10 and the shipped one it crashed 2 of
+    12 before the ground hold and 3 of 12 with it; told them, 1 of 12 either way with the same RMS."""
     sc = load_scenario("gusty")
-    on = run_closed_loop(sc, make_controller("rct", sc.nominal, sc.control_rate_hz), Takeoff(), 16.0, t_from_s=0.0)
-    off = run_closed_loop(sc, make_controller("rct", sc.nominal, sc.control_rate_hz, rct_enabled=False),
+    told = stated_sensor_options(sc.sensors)
+    on = run_closed_loop(sc, make_controller("rct", sc.nominal, sc.control_rate_hz, **told), Takeoff(), 16.0,
+                         t_from_s=0.0)
+    off = run_closed_loop(sc, make_controller("rct", sc.nominal, sc.control_rate_hz, rct_enabled=False, **told),
                           Takeoff(), 16.0, t_from_s=0.0)
     assert on.crashed is None and off.crashed is None
-    assert max(on.rms_m) < 0.1  # measured: about 5, 6, 0.3 cm
+    assert max(on.rms_m) < 0.1  # measured: 3.8, 3.7, 0.5 cm
     assert on.pos[-1] == pytest.approx((2.0, 0.0, -2.0), abs=0.15)
-    assert off.rms_m[0] > 5 * on.rms_m[0]
+    assert off.rms_m[0] > 3 * on.rms_m[0]  # measured 0.140 / 0.038 m (the R1 filters cost the RCT some gust rejection)
 
 
 # scenario -> (max saturated %, max 3D RMS m) over 16 s; issue 12's targets except gusty, whose 0.03 m the

@@ -18,26 +18,45 @@ ROOT = Path(__file__).resolve().parents[1]
 GUSTY_MISSION = ROOT / "mission" / "gusty_sine.yaml"
 
 
+def _climb(g: GroundHold, z0: float, dz: float, n: int = 1000) -> int:
+    """Cycles until g releases while the height moves from z0 by dz (NED) and stays; -1 if never."""
+    for k in range(n):
+        if not g.update(z0 + dz):
+            return k
+    return -1
+
+
 def test_hold_starts_on_a_landed_report_and_ends_at_the_climb():
-    g = GroundHold()
+    g = GroundHold(1000.0)
     assert not g.update(0.0)  # nothing reported: air
     g.set_landed(True)
-    assert g.update(0.0) and g.update(-0.5 * LIFTOFF_M)  # (G1), from the height of this cycle
-    assert not g.update(-1.5 * LIFTOFF_M)  # (G2): climbed past LIFTOFF_M
+    assert all(g.update(0.0) for _ in range(100))  # (G1)
+    assert 50 < _climb(g, 0.0, -2.0 * LIFTOFF_M) < 100  # (G2): the height low-passed at 10 rad/s, 69 ms
     g.set_landed(True)  # a slow detector still says landed: no new hold
-    assert not g.update(-1.5 * LIFTOFF_M)
+    assert not g.update(-2.0 * LIFTOFF_M)
     g.set_landed(False)
     g.set_landed(True)  # landed again after in air: a new hold, from the new height
-    assert g.update(-3.0) and g.update(-3.0 - 0.5 * LIFTOFF_M)
+    assert all(g.update(-3.0) for _ in range(100))
+    assert _climb(g, -3.0, -0.9 * LIFTOFF_M) == -1  # less than LIFTOFF_M above the ground: still held
     g.set_landed(False)  # (G2): the detector
     assert not g.update(-3.0)
 
 
-def test_reset_keeps_the_last_report():
-    g = GroundHold()
+def test_position_noise_on_the_ground_does_not_release_it():
+    """gusty's 1 cm per sample: two samples 5 cm apart are common, the filtered height stays put."""
+    g = GroundHold(1000.0)
     g.set_landed(True)
-    g.update(0.0)
-    g.update(-1.0)
+    rng = np.random.default_rng(3)
+    z = rng.normal(0.0, 0.01, 20000)
+    assert np.ptp(z) > LIFTOFF_M
+    assert all(g.update(float(x)) for x in z)
+
+
+def test_reset_keeps_the_last_report():
+    g = GroundHold(1000.0)
+    g.set_landed(True)
+    assert all(g.update(0.0) for _ in range(200))
+    assert _climb(g, 0.0, -1.0) > 0
     assert not g.held
     g.reset()  # a controller reset at the mission start on the ground
     assert g.update(-1.0)

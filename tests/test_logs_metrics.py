@@ -52,7 +52,12 @@ def test_true_state_errors_beside_the_measured_ones(gusty_flight):
     assert true["rms_m"]["z"] < 0.7 * measured["rms_m"]["z"], (true, measured)
     assert "(measured state)" in out and "(true state)" in out
     # tuning=auto R4: gusty's white velocity noise turns the specific-thrust estimate off (rho stays 1)
-    assert summary["controller_estimates"] == {"thrust_ratio_rho": 1.0, "thrust_estimator_rad_s": 0.0}
+    est = summary["controller_estimates"]
+    assert (est["thrust_ratio_rho"], est["thrust_estimator_rad_s"]) == (1.0, 0.0)
+    # the ground hold (rctfc/control/ground_hold.py) from the mission's first cycle (a ground start) until the
+    # lift-off: this take-off stands 0.71 s (in-process), then climbs the 5 cm of G2 or the simulator's
+    # EXTENDED_SYS_STATE says in air (measured 1.39 s)
+    assert 0.6 < est["ground_hold_s"] < 2.5, est
 
 
 def test_truth_stream_has_one_row_per_control_step(gusty_flight):

@@ -236,7 +236,7 @@ class BatchRCT:
         self.cmd_filter = BatchLowPass(scalar.cmd_filter)
         self.prioritized, self.w2_min, self.w2_max, self.inv_w2_max = (
             mx._prioritized, mx._w2_min, mx._w2_max, mx._inv_w2_max)
-        self.liftoff_m = scalar.ground.liftoff_m
+        self.liftoff_m, self.g_a, self.g_n_ref = scalar.ground.liftoff_m, scalar.ground.a, scalar.ground.n_ref
         self.g_reported = np.zeros(n, dtype=bool)
         self.reset()
 
@@ -245,15 +245,22 @@ class BatchRCT:
         landed = np.asarray(landed, dtype=bool)
         start = landed & ~self.g_reported
         self.g_held = (self.g_held | start) & landed
-        self.g_z0 = np.where(start, np.nan, self.g_z0)
+        self.g_n = np.where(start, 0, self.g_n)
         self.g_reported = landed.copy()
 
     def _ground(self, z: Arr) -> tuple[Arr, Arr]:
         """GroundHold.update per vehicle -> (held this cycle, released this cycle)."""
-        unset = self.g_held & np.isnan(self.g_z0)
-        self.g_z0 = np.where(unset, z, self.g_z0)
-        with np.errstate(invalid="ignore"):
-            self.g_held &= ~(~unset & (self.g_z0 - z > self.liftoff_m))
+        held0 = self.g_held
+        first = held0 & (self.g_n == 0)
+        cont = held0 & ~first
+        lp = np.where(first, z, np.where(cont, self.g_lp + self.g_a * (z - self.g_lp), self.g_lp))
+        mean = np.where(first, z, self.g_mean)
+        upd = cont & (self.g_n < self.g_n_ref)
+        rel = cont & ~upd & (mean - lp > self.liftoff_m)  # (G2)
+        self.g_lp = lp
+        self.g_mean = np.where(upd, mean + (z - mean) / (self.g_n + 1), mean)
+        self.g_n = np.where(held0 & ~rel, self.g_n + 1, self.g_n)
+        self.g_held = held0 & ~rel
         held = self.g_held.copy()
         released = self.held & ~held
         self.held = held
@@ -266,7 +273,9 @@ class BatchRCT:
         self.soft_start.reset()
         z = np.zeros(self.n)
         self.g_held = self.g_reported.copy()  # rctfc/control/ground_hold.py (G1, G2), per vehicle
-        self.g_z0 = np.full(self.n, np.nan)
+        self.g_n = np.zeros(self.n, dtype=np.int64)
+        self.g_mean = np.zeros(self.n)
+        self.g_lp = np.zeros(self.n)
         self.held = np.zeros(self.n, dtype=bool)
         self.rho: Arr | float = 1.0  # rctfc/control/thrust_ratio.py
         self._q_prev: tuple | None = None

@@ -10,24 +10,32 @@ its land detector says landed for the same reason.
 
     (G1) the caller's land detector reports landed (EXTENDED_SYS_STATE landed_state ON_GROUND, a plant's
          contact) after it did not: the hold starts, at the height measured in that cycle;
-    (G2) the hold ends when the detector reports in air, or by itself once the measured height has risen
-         LIFTOFF_M above where the hold started, so that a land detector streamed at a few Hz releases it
-         at lift-off and not up to one message period later; a detector still reporting landed after that
-         does not start it again (only a new report of landed after one of in air does).
+    (G2) the hold ends when the detector reports in air, or by itself once the measured height, low-passed
+         at HEIGHT_FILTER_RAD_S, has risen LIFTOFF_M above its mean over the hold's first REF_S, so that a land detector
+         streamed at a few Hz releases it at lift-off and not up to one message period later (the filter
+         and the mean keep white position noise, 1 cm per sample in gusty, from releasing it on the
+         ground); a detector still reporting landed after that does not start it again (only a new report
+         of landed after one of in air does).
 The vertical compensator keeps running: it supplies the thrust the nominal model lacks and lifts the
 vehicle off.
 """
 
 from __future__ import annotations
 
+from rctfc.control.state_filter import lowpass_gain
+
 LIFTOFF_M = 0.05  # m of measured climb above the held height that ends the hold (G2)
+HEIGHT_FILTER_RAD_S = 10.0  # low-pass of the measured height for (G2)
+REF_S = 0.1  # s of held samples whose mean height is the ground's, for (G2)
 
 
 class GroundHold:
     """set_landed(landed) from the land detector; update(z_ned_m) -> held, once per control cycle."""
 
-    def __init__(self, liftoff_m: float = LIFTOFF_M) -> None:
+    def __init__(self, rate_hz: float, liftoff_m: float = LIFTOFF_M) -> None:
         self.liftoff_m = float(liftoff_m)
+        self.a = lowpass_gain(HEIGHT_FILTER_RAD_S, rate_hz)
+        self.n_ref = max(1, round(REF_S * rate_hz))
         self._reported = False
         self.reset()
 
@@ -35,20 +43,28 @@ class GroundHold:
         """Restart from the detector's last report (a controller reset at the mission start on the ground
         holds at once, not from the detector's next message)."""
         self.held = self._reported
-        self._z0: float | None = None
+        self._n = 0  # held samples so far; their mean height, the low-passed height
+        self._z_mean = self._z_lp = 0.0
 
     def set_landed(self, landed: bool) -> None:
         landed = bool(landed)
         if landed and not self._reported:  # (G1)
-            self.held, self._z0 = True, None
+            self.held, self._n = True, 0
         elif not landed:
             self.held = False  # (G2), the detector
         self._reported = landed
 
     def update(self, z_ned_m: float) -> bool:
         if self.held:
-            if self._z0 is None:
-                self._z0 = z_ned_m
-            elif self._z0 - z_ned_m > self.liftoff_m:  # (G2), the climb (NED: up is -z)
-                self.held = False
+            n = self._n
+            if n == 0:
+                self._z_mean = self._z_lp = z_ned_m
+            else:
+                self._z_lp += self.a * (z_ned_m - self._z_lp)
+                if n < self.n_ref:
+                    self._z_mean += (z_ned_m - self._z_mean) / (n + 1)
+                elif self._z_mean - self._z_lp > self.liftoff_m:  # (G2), the climb (NED: up is -z)
+                    self.held = False
+                    return False
+            self._n = n + 1
         return self.held

@@ -77,9 +77,10 @@ class RCTController:
         k0 = cfg.att_soft_start_scale if cfg.rct_enabled else 1.0
         self.soft_start = SoftStart(rate, k0, cfg.att_soft_start_s, cfg.att_soft_start_ramp_s)
         self.mixer = Mixer(nominal, cfg.mixer)
-        self.ground = GroundHold()
+        self.ground = GroundHold(rate)
         self._rct_on = cfg.rct_enabled
         self._held = False
+        self._held_cycles = 0  # control cycles held since the reset (estimates: ground_hold_s)
         self.att_filter = AttitudeFilter(rate, cfg.att_filter_rad_s)
         self.cmd_filter = LowPass(cfg.cmd_filter_rad_s, rate)
         delay = round(cfg.model_delay_s * rate)
@@ -140,6 +141,7 @@ class RCTController:
         self.position.thrust_ratio.held = self._held
 
     def reset(self) -> None:
+        self._held_cycles = 0
         self.ground.reset()
         if self._held:
             self._held = False
@@ -155,9 +157,11 @@ class RCTController:
 
     def estimates(self) -> dict[str, float]:
         """What the controller has learned (run.json `controller_estimates`): the specific-thrust ratio rho
-        (true/nominal k_fw/m, thrust_ratio.py; 1 while its estimate is off) and its bandwidth."""
+        (true/nominal k_fw/m, thrust_ratio.py; 1 while its estimate is off) and its bandwidth, and the seconds
+        since the reset that the ground hold (ground_hold.py) held the compensators."""
         tr = self.position.thrust_ratio
-        return {"thrust_ratio_rho": tr.rho, "thrust_estimator_rad_s": tr.w_rad_s}
+        return {"thrust_ratio_rho": tr.rho, "thrust_estimator_rad_s": tr.w_rad_s,
+                "ground_hold_s": self._held_cycles / self.rate_hz}
 
     # ----------------------------------------------------------------------------------- update
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
@@ -166,6 +170,8 @@ class RCTController:
         if self.ground.update(state.pos_ned_m[2]) != self._held:  # (G1, G2)
             self._held = not self._held
             self._apply_hold()
+        if self._held:
+            self._held_cycles += 1
         pos = self.position
         u1, f_t, up1, up2 = pos.update(state.pos_ned_m, state.vel_ned_m_s, q, ref)
         if self.cmd_filter.w_rad_s > 0.0:

@@ -212,7 +212,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = NodeConfig(link_url=args.connect, heartbeat_timeout_s=args.heartbeat_timeout, metrics_from_s=metrics_from,
                      stale_s=args.stale_timeout, lost_s=args.lost_timeout, spin_s=max(0.0, args.spin_us) * 1e-6,
                      signing_key=key, log_dir=log_dir, run_info={**info, "link": args.connect},
-                     progress=_print_progress if args.progress else None, rate_hz=info["rate_hz"])
+                     progress=_print_progress if args.progress else None, rate_hz=info["rate_hz"],
+                     ground_start=mission.start == "ground")
     from rctfc.node.vehicle_info import parse_param_sets
 
     setup = OutputSetup(args.output, scenario.nominal, args.hover_throttle, parse_param_sets(args.param_set))

@@ -69,6 +69,7 @@ class NodeConfig:
     lost_s: float = 3.0
     setpoint_rate_hz: float = 50.0  # POSITION_TARGET_LOCAL_NED stream, sim time
     metrics_from_s: float = 0.0
+    ground_start: bool = False  # the mission starts on the ground: the controller is told landed at its start
     log_dir: Path | None = None
     run_info: dict = field(default_factory=dict)  # mission, scenario, controller... for run.json
     progress: object | None = None  # callable(t_rel_s, duration_s, err_norm_m) or None
@@ -242,11 +243,14 @@ class OffboardNode:
         lockstep = self._stream_cycles == 1 and self._stream_row is not None
         self.t_start_s = self._stream_row[2].t_s if lockstep else self._last_ms * 1e-3
         self.t_rel_s = 0.0
-        if lockstep:
-            self._record(*self._stream_row)
-        else:
+        if not lockstep:
             self.controller.reset()
             self._cached = None  # real time: the next state is new, computed by the reset law
+        set_landed = getattr(self.controller, "set_landed", None)
+        if set_landed is not None and (self.cfg.ground_start or self.landed):
+            set_landed(True)  # held from the first cycle, not from the detector's next message (1-5 Hz)
+        if lockstep:
+            self._record(*self._stream_row)
 
     def wait_armed(self) -> None:
         """Wait (Ctrl-C to stop) until the vehicle's HEARTBEAT says armed: rctfc arms only with --arm."""

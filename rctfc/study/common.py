@@ -55,6 +55,8 @@ class Float32Link:
         self.controller.reset()
 
     def __getattr__(self, name: str) -> Any:  # the rest of the controller's interface (set_landed, ...)
+        if name == "controller":  # not set yet (e.g. while unpickling): no recursion
+            raise AttributeError(name)
         return getattr(self.controller, name)
 
     def update(self, state: Any, ref: Any) -> Any:
