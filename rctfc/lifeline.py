@@ -33,7 +33,20 @@ def _silence_dead_pipes() -> None:
     os.close(devnull)
 
 
+_PARENT_GONE = threading.Event()
+_PARENT_PID: list[int] = []  # the parent's pid when watch_parent() started
+
+
+def parent_gone() -> bool:
+    """True once the parent is gone: the watcher has seen its EOF, or this process has been re-parented
+    (the kernel does that at the parent's death, before any child reads the EOF). The other child sees
+    the same death: the simulator may stop, disarm and say so before this child's watcher has run, and an
+    outcome blaming the vehicle would then hide that the parent was killed."""
+    return _PARENT_GONE.is_set() or (bool(_PARENT_PID) and os.getppid() != _PARENT_PID[0])
+
+
 def _on_parent_gone() -> None:
+    _PARENT_GONE.set()
     _silence_dead_pipes()
     os.kill(os.getpid(), signal.SIGTERM)
 
@@ -57,4 +70,5 @@ def watch_parent() -> None:
     """Stop this process cleanly (SIGTERM to itself) when the parent closes our stdin or dies.
 
     Call once, early, after the SIGTERM handler is installed. stdin must be the parent's pipe."""
+    _PARENT_PID[:] = [os.getppid()]
     threading.Thread(target=_wait_for_eof, args=(sys.stdin.fileno(),), name="parent-watch", daemon=True).start()
