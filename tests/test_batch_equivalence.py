@@ -122,10 +122,35 @@ def test_batch_matches_scalar_ground_start_hold() -> None:
     scs = [base, replace(base, true=base.true.scaled(mass_kg=1.25)),
            replace(base, true=base.true.scaled(k_fw_n_s2=1.3))]
     options = {**stated_sensor_options(base.sensors), "model_delay_s": 0.002, "model_motor_tau_s": 0.01,
-               "rate_err_filter_rad_s": 60.0, "thrust_estimator_rad_s": 1.0}
+               "rate_err_filter_rad_s": 60.0, "thrust_estimator_rad_s": 1.0, "vel_err_estimator_rad_s": 20.0,
+               "rate_err_estimator_rad_s": 40.0}
     lift = []
-    for i, ref, _batch, diff, _k in _fly_both(scs, [21, 22, 23], "rct", options, traj):
+    for i, ref, batch_, diff, _k in _fly_both(scs, [21, 22, 23], "rct", options, traj):
         assert diff < TOL_M, f"vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
         lift.append(int(np.argmax(-ref.pos[:, 2] > 1e-12)))
-        assert not ref.crashed
+        assert bool(batch_.crash_code[i]) == bool(ref.crashed)  # (the estimators flip one over: gusty)
     assert min(lift) > 100 and len(set(lift)) == 3  # each stood a while and lifted off at its own cycle
+
+
+def test_batch_ground_hold_matches_the_scalar_one() -> None:
+    """GroundHold (G1, G2) per vehicle against BatchRCT's: reports, climbs, a NaN height, a second hold."""
+    from rctfc.control.ground_hold import GroundHold
+
+    nominal = load_scenario("gusty").nominal
+    batch = make_batch_controller("rct", nominal, 1000, 3)
+    scalars = [GroundHold(1000.0) for _ in range(3)]
+    batch.reset()
+    rng = np.random.default_rng(5)
+    released = 0
+    for k in range(3000):
+        landed = np.array([k < 2500, 100 <= k < 1200 or k >= 2000, k % 700 < 350])
+        z = rng.normal(0.0, 0.01, 3) - np.array([0.0, 0.1, 0.2]) * (k > 400) * (k % 900 > 450)
+        if k == 50:
+            z[0] = np.nan
+        batch.set_landed(landed)
+        held, rel = batch._ground(z)
+        for i, g in enumerate(scalars):
+            g.set_landed(bool(landed[i]))
+            assert g.update(float(z[i])) == held[i], (k, i)
+        released += int(np.count_nonzero(rel))
+    assert released >= 3  # G2 released holds (climbs of 10 and 20 cm) as well as the detector

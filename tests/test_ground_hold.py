@@ -3,7 +3,6 @@ hold v = 0 instead of integrating the torque and force the ground takes; lift-of
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -88,7 +87,7 @@ def test_on_the_ground_the_compensators_hold_and_the_rotors_stay_even():
     _, free = _takeoff(False)
     c, c_free = res.rotor_cmd, free.rotor_cmd
     ground = -res.pos[:, 2] <= 1e-12  # still standing (the plant rests at z = 0)
-    assert np.count_nonzero(ground) > 300  # the gusty take-off stands about 0.6 s first
+    assert np.count_nonzero(ground) > 300  # the gusty take-off stands 0.54 s first
     for key in ("v_a_x", "v_a_y", "v_p_x"):
         assert np.all(res.extra[key][ground] == 0.0), key
     # mean differential of the roll and pitch rotor pairs while standing: the noise averages out, a wound-up
@@ -105,5 +104,5 @@ def test_an_air_start_is_never_held():
     sc = load_scenario("paper")
     ctrl = make_controller("rct", sc.nominal, 1000)
     traj = load_trajectory(ROOT / "mission" / "paper_sine.yaml")
-    res = run_closed_loop(replace(sc), Float32Link(ctrl), traj, 0.2, extra_keys=("v_a_x",))
+    res = run_closed_loop(sc, Float32Link(ctrl), traj, 0.2, extra_keys=("v_a_x",))
     assert np.count_nonzero(res.extra["v_a_x"]) > 150 and not ctrl.ground.held

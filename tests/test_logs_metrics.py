@@ -55,8 +55,8 @@ def test_true_state_errors_beside_the_measured_ones(gusty_flight):
     est = summary["controller_estimates"]
     assert (est["thrust_ratio_rho"], est["thrust_estimator_rad_s"]) == (1.0, 0.0)
     # the ground hold (rctfc/control/ground_hold.py) from the mission's first cycle (a ground start) until the
-    # lift-off: this take-off stands 0.71 s (in-process), then climbs the 5 cm of G2 or the simulator's
-    # EXTENDED_SYS_STATE says in air (measured 1.39 s)
+    # lift-off: this take-off stands 0.71 s (in-process), then climbs the 3 cm of G2 or the simulator's
+    # EXTENDED_SYS_STATE says in air (measured 1.02 s)
     assert 0.6 < est["ground_hold_s"] < 2.5, est
 
 

@@ -45,10 +45,10 @@ class BatchRCTFilter:
         self._delay: deque | None = None
         self._lag_y: list = []
         self.primed = False
-        self.fresh: Arr | None = None  # vehicles whose input model restarts at the next update
+        self._fresh: Arr | None = None  # vehicles whose input model restarts at the next update
 
     def _model(self, w: Arr) -> Arr:
-        fresh = self.fresh
+        fresh = self._fresh
         if self.delay_steps:
             if self._delay is None:
                 self._delay = deque([w] * self.delay_steps)
@@ -61,7 +61,7 @@ class BatchRCTFilter:
             lag_y.extend([w] * len(self.lag_a))
         elif fresh is not None:
             lag_y[:] = [np.where(fresh, w, y) for y in lag_y]
-        self.fresh = None
+        self._fresh = None
         for i, a in enumerate(self.lag_a):
             lag_y[i] = w = a * lag_y[i] + (1.0 - a) * w
         return w
@@ -106,7 +106,7 @@ class BatchRCTFilter:
             x = self.x
             self.r1, self.r2 = np.where(released, x, self.r1), np.where(released, x, self.r2)
             self.w1, self.w2 = np.where(released, z, self.w1), np.where(released, z, self.w2)
-            self.fresh = released if self.fresh is None else (self.fresh | released)
+            self._fresh = released if self._fresh is None else (self._fresh | released)
 
 
 class BatchLowPass:
@@ -217,6 +217,8 @@ class BatchRCT:
         pc, ac, mx, dr = scalar.position, scalar.attitude, scalar.mixer, scalar.desired_rate
         self.pos_filters = [BatchRCTFilter(f, n) for f in pc.filters]
         self.att_filters = [BatchRCTFilter(f, n) for f in ac.filters]
+        for f in (*self.pos_filters[:2], *self.att_filters):  # not the scalar's ground hold of the moment
+            f.enabled = scalar._rct_on
         self.p_kp, self.p_kd = pc.k_p, pc.k_d
         self.a_xy, self.a_z, self.k_fw, self.g = pc._a_xy, pc._a_z, pc._k_fw, pc._g
         self.f_t_min, self.r33_floor = pc._f_t_min, pc._r33_floor
@@ -240,9 +242,9 @@ class BatchRCT:
         self.g_reported = np.zeros(n, dtype=bool)
         self.reset()
 
-    def set_landed(self, landed: Arr) -> None:
+    def set_landed(self, landed: Arr | bool) -> None:
         """GroundHold.set_landed per vehicle (G1, G2)."""
-        landed = np.asarray(landed, dtype=bool)
+        landed = np.broadcast_to(np.asarray(landed, dtype=bool), (self.n,)).copy()
         start = landed & ~self.g_reported
         self.g_held = (self.g_held | start) & landed
         self.g_n = np.where(start, 0, self.g_n)
@@ -250,16 +252,18 @@ class BatchRCT:
 
     def _ground(self, z: Arr) -> tuple[Arr, Arr]:
         """GroundHold.update per vehicle -> (held this cycle, released this cycle)."""
-        held0 = self.g_held
-        first = held0 & (self.g_n == 0)
-        cont = held0 & ~first
-        lp = np.where(first, z, np.where(cont, self.g_lp + self.g_a * (z - self.g_lp), self.g_lp))
-        mean = np.where(first, z, self.g_mean)
-        upd = cont & (self.g_n < self.g_n_ref)
-        rel = cont & ~upd & (mean - lp > self.liftoff_m)  # (G2)
+        held0, n = self.g_held, self.g_n
+        active = held0 & np.isfinite(z)  # a non-finite height is no news
+        first = active & (n == 0)
+        cont = active & (n > 0)
+        with np.errstate(invalid="ignore"):
+            lp = np.where(first, z, np.where(cont, self.g_lp + self.g_a * (z - self.g_lp), self.g_lp))
+            mean = np.where(first, z, self.g_mean)
+            upd = cont & (n < self.g_n_ref)
+            rel = cont & ~upd & (mean - lp > self.liftoff_m)  # (G2)
+            self.g_mean = np.where(upd, mean + (z - mean) / (n + 1), mean)
         self.g_lp = lp
-        self.g_mean = np.where(upd, mean + (z - mean) / (self.g_n + 1), mean)
-        self.g_n = np.where(held0 & ~rel, self.g_n + 1, self.g_n)
+        self.g_n = np.where(active & ~rel, n + 1, n)
         self.g_held = held0 & ~rel
         held = self.g_held.copy()
         released = self.held & ~held
@@ -277,6 +281,7 @@ class BatchRCT:
         self.g_mean = np.zeros(self.n)
         self.g_lp = np.zeros(self.n)
         self.held = np.zeros(self.n, dtype=bool)
+        self._hold: tuple[Arr, Arr] | None = None
         self.rho: Arr | float = 1.0  # rctfc/control/thrust_ratio.py
         self._q_prev: tuple | None = None
         self._w_r = (z, z, z)
@@ -448,6 +453,10 @@ class BatchRCT:
         q = self.att_filter.update(q, omega)
         held, released = self._ground(pos[2])
         self._hold = (held, released) if np.any(held | released) else None
+        if np.any(released):  # RCTFilter.set_enabled(True) -> reset(): the estimators read w = v = 0
+            for f in (*self.pos_filters[:2], *self.att_filters):
+                if f.enabled:
+                    f.w, f.v = np.where(released, 0.0, f.w), np.where(released, 0.0, f.v)
         u1, _f_t, up1, up2 = self._position(pos, vel, q, ref)
         if self.cmd_filter.w_rad_s > 0.0:
             u1, up1, up2 = self.cmd_filter.update(u1, up1, up2)

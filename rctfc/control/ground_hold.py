@@ -2,7 +2,7 @@
 
 On the ground the ground, not the plant model, takes the commanded torque and horizontal force: the
 measured e'' stays 0, so each RCT channel sees Delta = -(A^N u) and its filter integrates its own output
-(v = -Phi Delta = Phi A^N u, a positive feedback). Measured in the gusty scenario's take-off: 0.6 s on
+(v = -Phi Delta = Phi A^N u, a positive feedback). Measured in the gusty scenario's take-off: 0.54 s on
 the ground took the roll compensator to 1.4 rad/s^2 and the roll rotor pair to commands 0.05 / 0.55 before
 the vehicle left the ground, the torque that tips a real vehicle over on one leg at lift-off (the sim's
 ground holds the attitude, so there it only shows as the commands). PX4 resets its rate integrators while
@@ -11,20 +11,22 @@ its land detector says landed for the same reason.
     (G1) the caller's land detector reports landed (EXTENDED_SYS_STATE landed_state ON_GROUND, a plant's
          contact) after it did not: the hold starts, at the height measured in that cycle;
     (G2) the hold ends when the detector reports in air, or by itself once the measured height, low-passed
-         at HEIGHT_FILTER_RAD_S, has risen LIFTOFF_M above its mean over the hold's first REF_S, so that a land detector
-         streamed at a few Hz releases it at lift-off and not up to one message period later (the filter
-         and the mean keep white position noise, 1 cm per sample in gusty, from releasing it on the
-         ground); a detector still reporting landed after that does not start it again (only a new report
-         of landed after one of in air does).
+         at HEIGHT_FILTER_RAD_S, has risen LIFTOFF_M above its mean over the hold's first REF_S, whichever
+         comes first: a detector streamed at a few Hz would otherwise hold it for up to a message period
+         of flight (the filter and the mean keep white position noise, 1 cm per sample in gusty, from
+         releasing it on the ground; a non-finite height is skipped); a detector still reporting landed
+         after that does not start it again (only a new report of landed after one of in air does).
 The vertical compensator keeps running: it supplies the thrust the nominal model lacks and lifts the
 vehicle off.
 """
 
 from __future__ import annotations
 
+import math
+
 from rctfc.control.state_filter import lowpass_gain
 
-LIFTOFF_M = 0.05  # m of measured climb above the held height that ends the hold (G2)
+LIFTOFF_M = 0.03  # m of measured climb above the held height that ends the hold (G2)
 HEIGHT_FILTER_RAD_S = 10.0  # low-pass of the measured height for (G2)
 REF_S = 0.1  # s of held samples whose mean height is the ground's, for (G2)
 
@@ -55,7 +57,7 @@ class GroundHold:
         self._reported = landed
 
     def update(self, z_ned_m: float) -> bool:
-        if self.held:
+        if self.held and math.isfinite(z_ned_m):  # a non-finite height is no news
             n = self._n
             if n == 0:
                 self._z_mean = self._z_lp = z_ned_m

@@ -321,6 +321,7 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
     except RctfcError as e:
         code, outcome = e.exit_code, f"error: {e}"
         if exit_with_parent and _parent_gone():  # the simulator stopped with the parent: interrupted
+            stop_signal.append(signal.SIGTERM)  # the watcher's own SIGTERM, due now, must not cut this short
             code, outcome = 128 + signal.SIGTERM, f"interrupted (SIGTERM; parent gone: {e})"
         _say(f"rctfc control: error: {e}", sys.stderr)
     except Exception as e:  # a bug: its own outcome and exit code, the vehicle still left safe

@@ -348,6 +348,7 @@ class FixedRateLoop:
     def _start_mission(self) -> None:
         node = self.node
         node.output.reset()  # the pre-stream ran the law on the ground: start it fresh
+        node.tell_landed_at_start()
         now = time.monotonic()
         t_v = self.vclock.to_vehicle_s(now)
         node.t_start_s = t_v

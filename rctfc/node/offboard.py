@@ -246,11 +246,16 @@ class OffboardNode:
         if not lockstep:
             self.controller.reset()
             self._cached = None  # real time: the next state is new, computed by the reset law
-        set_landed = getattr(self.controller, "set_landed", None)
-        if set_landed is not None and (self.cfg.ground_start or self.landed):
-            set_landed(True)  # held from the first cycle, not from the detector's next message (1-5 Hz)
+        self.tell_landed_at_start()
         if lockstep:
             self._record(*self._stream_row)
+
+    def tell_landed_at_start(self) -> None:
+        """A mission that starts on the ground (or a vehicle the detector last saw landed): the controller is
+        told landed now, not at the detector's next message (1-5 Hz), so its ground hold covers the standing."""
+        set_landed = getattr(self.controller, "set_landed", None)
+        if set_landed is not None and (self.cfg.ground_start or self.landed):
+            set_landed(True)
 
     def wait_armed(self) -> None:
         """Wait (Ctrl-C to stop) until the vehicle's HEARTBEAT says armed: rctfc arms only with --arm."""
@@ -457,8 +462,8 @@ class OffboardNode:
                 self.failsafes += 1
             elif text.startswith("Crash"):
                 self.crash = text
-        elif mtype == "EXTENDED_SYS_STATE":
-            self.landed = m.landed_state == 1
+        elif mtype == "EXTENDED_SYS_STATE" and m.landed_state in (1, 2, 3, 4):  # 0: undefined, no news
+            self.landed = m.landed_state == 1  # ON_GROUND; IN_AIR, TAKEOFF, LANDING
             set_landed = getattr(self.controller, "set_landed", None)
             if set_landed is not None:  # the RCT holds its attitude and x/y compensators on the ground
                 set_landed(self.landed)
