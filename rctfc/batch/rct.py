@@ -100,10 +100,9 @@ class BatchRCTFilter:
         where released this cycle the scalar filter restarts (reset, then primed on this sample)."""
         if not self.enabled:
             return
-        z = np.zeros(self.n)
         self.v = np.where(held | released, 0.0, self.v)
         if np.any(released):
-            x = self.x
+            x, z = self.x, np.zeros(self.n)
             self.r1, self.r2 = np.where(released, x, self.r1), np.where(released, x, self.r2)
             self.w1, self.w2 = np.where(released, z, self.w1), np.where(released, z, self.w2)
             self._fresh = released if self._fresh is None else (self._fresh | released)
@@ -240,19 +239,26 @@ class BatchRCT:
             mx._prioritized, mx._w2_min, mx._w2_max, mx._inv_w2_max)
         self.liftoff_m, self.g_a, self.g_n_ref = scalar.ground.liftoff_m, scalar.ground.a, scalar.ground.n_ref
         self.g_reported = np.zeros(n, dtype=bool)
+        self.g_any_reported = False
+        self._none = np.zeros(n, dtype=bool)  # _ground's answer while nothing is held (read-only)
         self.reset()
 
     def set_landed(self, landed: Arr | bool) -> None:
         """GroundHold.set_landed per vehicle (G1, G2)."""
+        if not np.any(landed) and not self.g_any_reported:  # the air start: nothing held, nothing to change
+            return
         landed = np.broadcast_to(np.asarray(landed, dtype=bool), (self.n,)).copy()
         start = landed & ~self.g_reported
         self.g_held = (self.g_held | start) & landed
         self.g_n = np.where(start, 0, self.g_n)
         self.g_reported = landed.copy()
+        self.g_any_reported = bool(np.any(landed))
 
     def _ground(self, z: Arr) -> tuple[Arr, Arr]:
         """GroundHold.update per vehicle -> (held this cycle, released this cycle)."""
         held0, n = self.g_held, self.g_n
+        if not np.any(held0) and not np.any(self.held):  # nothing held now or last cycle: no state moves
+            return self._none, self._none
         active = held0 & np.isfinite(z)  # a non-finite height is no news
         first = active & (n == 0)
         cont = active & (n > 0)

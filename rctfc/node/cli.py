@@ -320,7 +320,9 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
         outcome = "interrupted" if sig == signal.SIGINT else f"interrupted ({signal.Signals(sig).name})"
     except RctfcError as e:
         code, outcome = e.exit_code, f"error: {e}"
-        if exit_with_parent and _parent_gone():  # the simulator stopped with the parent: interrupted
+        from rctfc.lifeline import parent_gone
+
+        if exit_with_parent and parent_gone():  # the simulator stopped with the parent: interrupted
             stop_signal.append(signal.SIGTERM)  # the watcher's own SIGTERM, due now, must not cut this short
             code, outcome = 128 + signal.SIGTERM, f"interrupted (SIGTERM; parent gone: {e})"
         _say(f"rctfc control: error: {e}", sys.stderr)
@@ -343,12 +345,6 @@ def fly_node(cfg, controller, trajectory, max_time_s: float | None = None, quiet
              f"{summary['flown_s']:.2f} s, {summary['control_cycles']} cycles; "
              f"RMS {rms}; max {mx}; saturation {tr['saturation_s']:.3f} s; failsafes {summary['failsafes']}")
     return code
-
-
-def _parent_gone() -> bool:
-    from rctfc.lifeline import parent_gone
-
-    return parent_gone()
 
 
 def _say(text: str, stream=None) -> None:

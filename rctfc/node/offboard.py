@@ -88,6 +88,7 @@ class OffboardNode:
         self.cfg = cfg
         self.duration_s = trajectory.duration_s if max_time_s is None else min(max_time_s, trajectory.duration_s)
         self.controller = controller
+        self._set_landed = getattr(controller, "set_landed", None)  # the RCT's ground hold (ground_hold.py)
         self.output = output if output is not None else RotorsOutput(controller)  # node/output.py
         self.info = VehicleInfo()  # autopilot type, version, parameters, stream rates (node/vehicle_info.py)
         self.modes = PX4  # the autopilot's mode numbers (node/modes.py), set from its HEARTBEAT
@@ -253,9 +254,8 @@ class OffboardNode:
     def tell_landed_at_start(self) -> None:
         """A mission that starts on the ground (or a vehicle the detector last saw landed): the controller is
         told landed now, not at the detector's next message (1-5 Hz), so its ground hold covers the standing."""
-        set_landed = getattr(self.controller, "set_landed", None)
-        if set_landed is not None and (self.cfg.ground_start or self.landed):
-            set_landed(True)
+        if self._set_landed is not None and (self.cfg.ground_start or self.landed):
+            self._set_landed(True)
 
     def wait_armed(self) -> None:
         """Wait (Ctrl-C to stop) until the vehicle's HEARTBEAT says armed: rctfc arms only with --arm."""
@@ -464,9 +464,8 @@ class OffboardNode:
                 self.crash = text
         elif mtype == "EXTENDED_SYS_STATE" and m.landed_state in (1, 2, 3, 4):  # 0: undefined, no news
             self.landed = m.landed_state == 1  # ON_GROUND; IN_AIR, TAKEOFF, LANDING
-            set_landed = getattr(self.controller, "set_landed", None)
-            if set_landed is not None:  # the RCT holds its attitude and x/y compensators on the ground
-                set_landed(self.landed)
+            if self._set_landed is not None:  # the RCT holds its attitude and x/y compensators on the ground
+                self._set_landed(self.landed)
 
     def _on_heartbeat(self, m) -> None:
         """Armed state and mode from every HEARTBEAT. In the mission, once OFFBOARD has been confirmed by one
