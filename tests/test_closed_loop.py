@@ -201,6 +201,20 @@ def test_defaults_fly_the_gusty_scenario_from_the_ground():
     assert off.rms_m[0] > 3 * on.rms_m[0]  # measured 0.140 / 0.038 m (the R1 filters cost the RCT some gust rejection)
 
 
+def test_r5_keeps_the_gusty_cascade_from_the_oscillation_that_crashed_seed_0():
+    """tuning=auto R5 (tuning.py): R1's filters took the x/y loop's phase margin to 21 deg, and over gusty's
+    gust and noise seeds 0-19 the default lost 5 (seed 0 at t = 7.3 s: a 1.5 s roll / y oscillation grown
+    through the saturated roll pair). With R5's x/y k_p (margin 28 deg) it loses none; seed 0 over 12 s."""
+    from rctfc.study.common import ROOT, fly, load_trajectory
+
+    sc, traj = load_scenario("gusty"), load_trajectory(ROOT / "mission" / "gusty_sine.yaml")
+    r = fly(sc, "rct", {}, traj, 12.0, seed=0)
+    assert not r["failed"], r["reason"]
+    # measured 0.052 m, 6.8 % saturated over t = 5-12 s (0.049 m, 3.0 % over the mission's 30 s); the R1-only
+    # tuning (tuning=fixed, vel_err_filter_rad_s = cmd_filter_rad_s = 30, thrust_estimator_rad_s = 0) crashes
+    assert r["rms_norm_m"] < 0.08 and r["saturated_pct"] < 10.0, (r["rms_norm_m"], r["saturated_pct"])
+
+
 # scenario -> (max saturated %, max 3D RMS m) over 16 s; issue 12's targets except gusty, whose 0.03 m the
 # default misses (its gusts alone give 0.031 m with exact sensing; docs/rct_controller.md "Targets")
 STRESS_BOUNDS = {"paper_delay": (1.0, 0.03), "paper_lag": (1.0, 0.03), "paper_mocap": (1.0, 0.03),

@@ -8,7 +8,13 @@ import random
 import pytest
 
 from rctfc.control import make_controller
-from rctfc.control.tuning import estimator_noise_m_s, stated_sensor_options, velocity_noise
+from rctfc.control.tuning import (
+    PM_MIN_DEG,
+    estimator_noise_m_s,
+    stated_sensor_options,
+    velocity_noise,
+    xy_phase_margin_deg,
+)
 from rctfc.errors import InputError
 from sim.scenario import load_scenario
 from sim.sensors import VelocityEstimator
@@ -44,7 +50,27 @@ def test_paper_noisy_specs_lower_the_velocity_path_and_filter_the_gyro():
 def test_gusty_white_velocity_noise_filters_without_lowering_g_p():
     sc, specs = _specs("gusty")
     c = make_controller("rct", sc.nominal, 1000, **specs)
-    assert c.auto_tuned == {"vel_err_filter_rad_s": 30.0, "cmd_filter_rad_s": 30.0, "thrust_estimator_rad_s": 0.0}
+    assert c.auto_tuned == {"vel_err_filter_rad_s": 30.0, "cmd_filter_rad_s": 30.0, "thrust_estimator_rad_s": 0.0,
+                            "pos_kd": (2.253, 2.253, 25.0)}
+
+
+def test_r5_gives_back_the_phase_margin_the_r1_filters_take():
+    """(R5) The x/y loop's margin: 34.5 deg unfiltered, 20.7 deg with R1's two 30 rad/s low-passes; R5's k_p
+    is the largest with PM_MIN_DEG, and the stages fly it."""
+    assert xy_phase_margin_deg(4.0, 4.0, 0.0, 0.0, 100.0, 20.0) == pytest.approx(34.5, abs=0.1)
+    assert xy_phase_margin_deg(4.0, 4.0, 30.0, 30.0, 100.0, 20.0) == pytest.approx(20.7, abs=0.1)
+    sc, specs = _specs("gusty")
+    c = make_controller("rct", sc.nominal, 1000, **specs)
+    k = c.position.k_p[0]
+    assert c.position.k_p == (k, k, 25.0) and c.position.k_d == (4.0, 4.0, 10.0)
+    assert xy_phase_margin_deg(k, 4.0, 30.0, 30.0, 100.0, 20.0) >= PM_MIN_DEG
+    assert xy_phase_margin_deg(k + 0.01, 4.0, 30.0, 30.0, 100.0, 20.0) < PM_MIN_DEG
+    # the margin falls as k_p rises (R5's bisection relies on it)
+    pms = [xy_phase_margin_deg(x, 4.0, 30.0, 30.0, 100.0, 20.0) for x in (0.5, 1.0, 2.0, 3.0, 4.0, 6.0)]
+    assert pms == sorted(pms, reverse=True)
+    # an x/y gain the caller set is left as set; so is fixed tuning
+    assert make_controller("rct", sc.nominal, 1000, **specs, pos_kd=(3.0, 3.0, 25.0)).position.k_p[0] == 3.0
+    assert make_controller("rct", sc.nominal, 1000, **specs, tuning="fixed").position.k_p[0] == 4.0
 
 
 def test_explicit_options_fixed_tuning_and_the_paper_preset_win():

@@ -27,12 +27,14 @@ sensing (all specs 0) and mocap-grade sensing leave every default as it is. Per 
 The thresholds are set so that the rules switch on only where the default saturates (measured on the
 shipped scenarios, docs/rct_controller.md "Targets"): paper, paper_delay, paper_lag (exact state) and
 paper_mocap keep the defaults; paper_noisy gets R1-R3 with R4's g_p budget; gusty (white 2 cm/s velocity
-noise) R1 with the estimate off.
+noise) R1 with the estimate off, and R5 (x/y k_p 4 -> 2.253). PM_MIN_DEG was chosen on gusty's gust and
+noise seeds 0-19 (in-process): k_p 4 loses 5 of 20, 3.06 (24.5 deg) 2, and 1.5-2.5 (31-27 deg) none.
 An option the caller set to other than its default value is left as set.
 """
 
 from __future__ import annotations
 
+import cmath
 import math
 from typing import Any
 
@@ -43,6 +45,25 @@ G_P_MIN_RAD_S = 5.0
 W_VEL_RAD_S = 30.0
 ANG_ACC_NOISE_MAX_RAD_S2 = 0.15
 W_RATE_RAD_S = 100.0
+PM_MIN_DEG = 28.0
+
+
+def xy_phase_margin_deg(k_p: float, k_d: float, w_vel_rad_s: float, w_cmd_rad_s: float,
+                        att_kp: float, att_kd: float) -> float:
+    """(R5) Phase margin (deg) of the nominal x/y loop L = (k_p + k_d s F_v) F_c A / s^2: the PD law on the
+    error, F_v, F_c the first-order low-passes on e' and on the command (0 = none), A = K_p / (s^2 + K_d s +
+    K_p) the nominal attitude loop (the RCT makes each loop nominal; its x/y compensator acts beside it)."""
+    def loop(w: float) -> complex:
+        s = 1j * w
+        f_v = w_vel_rad_s / (s + w_vel_rad_s) if w_vel_rad_s > 0.0 else 1.0
+        f_c = w_cmd_rad_s / (s + w_cmd_rad_s) if w_cmd_rad_s > 0.0 else 1.0
+        return (k_p + k_d * s * f_v) * f_c * att_kp / (s * s + att_kd * s + att_kp) / (s * s)
+
+    lo, hi = 1e-3, 1e3  # |L| falls through 1 once: bisect in log w
+    for _ in range(80):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if abs(loop(mid)) > 1.0 else (lo, mid)
+    return 180.0 + math.degrees(cmath.phase(loop(lo)))
 
 
 def estimator_noise_m_s(pos_std_m: float, w_e_rad_s: float, rate_hz: float) -> float:
@@ -71,7 +92,7 @@ def velocity_noise(pos_std_m: float, vel_std_m_s: float, w_e_rad_s: float, rate_
 
 
 def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
-    """The option changes rules R1-R4 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
+    """The option changes rules R1-R5 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
     from rctfc.control.rct_config import RCTConfig
 
     if cfg.tuning != "auto" or cfg.preset != "default":
@@ -79,8 +100,8 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     d = RCTConfig()
     sigma_v, sigma_b = velocity_noise(cfg.sensor_pos_std_m, cfg.sensor_vel_std_m_s, cfg.sensor_vel_estimator_rad_s,
                                       rate_hz)
-    _, kd_pos = cfg.position_gains()
-    _, kd_att = cfg.attitude_gains()
+    kp_pos, kd_pos = cfg.position_gains()
+    kp_att, kd_att = cfg.attitude_gains()
     out: dict[str, Any] = {}
     r1 = kd_pos[0] * sigma_v > ACC_NOISE_MAX_M_S2
     r2 = sigma_b > SIGMA_B_REF_M_S
@@ -96,10 +117,28 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
         rho_min = (1.0 - u) / (1.0 + u) if cfg.thrust_estimator_rad_s > 0.0 else 1.0  # R4
         g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b * rho_min)
         out["g_p"] = (g, g, cfg.g_p[2])
+    if r1 and not r2:  # R5
+        name = "pos_kd" if cfg.gain_reading == "swapped" else "pos_kp"
+        if getattr(cfg, name) == getattr(d, name):
+            k = _r5_gain(kp_pos[0], kd_pos[0], out.get("vel_err_filter_rad_s", cfg.vel_err_filter_rad_s),
+                         out.get("cmd_filter_rad_s", cfg.cmd_filter_rad_s), kp_att[0], kd_att[0])
+            if k < kp_pos[0]:
+                out[name] = (k, k, getattr(cfg, name)[2])
     if kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2:  # R3
         if cfg.rate_err_filter_rad_s == d.rate_err_filter_rad_s:
             out["rate_err_filter_rad_s"] = W_RATE_RAD_S
     return out
+
+
+def _r5_gain(k_p: float, k_d: float, w_vel: float, w_cmd: float, att_kp: float, att_kd: float) -> float:
+    """(R5) The largest x/y k_p <= k_p with xy_phase_margin_deg >= PM_MIN_DEG (the margin falls as k_p rises)."""
+    if xy_phase_margin_deg(k_p, k_d, w_vel, w_cmd, att_kp, att_kd) >= PM_MIN_DEG:
+        return k_p
+    lo, hi = 0.0, k_p
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if xy_phase_margin_deg(mid, k_d, w_vel, w_cmd, att_kp, att_kd) >= PM_MIN_DEG else (lo, mid)
+    return math.floor(lo * 1000.0) / 1000.0  # rounded down: the margin stays >= PM_MIN_DEG
 
 
 def stated_sensor_options(sensors: Any) -> dict[str, float]:
