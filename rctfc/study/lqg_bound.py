@@ -1,0 +1,177 @@
+"""What any linear controller could do in a gusty scenario: an LQG bound on the horizontal tracking error.
+
+Issue 12 asks gusty for 3D RMS <= 0.03 m with <= 1 % of the control cycles saturated. This study asks
+whether that is possible at all, for a controller far better informed than ours: one that knows the true
+plant exactly and is the optimal linear controller (LQG) for its gusts and sensor noise. Per horizontal
+axis, linearised about hover (NED; the y axis is flown by roll, the x axis by pitch):
+
+    p' = v,   v' = g th + d,   th' = w,   w' = u + d_w                       (u: angular acceleration, rad/s^2)
+    d  = the gust force / m: an Ornstein-Uhlenbeck process (std, corr_time_s) through (w_s / (s + w_s))^2
+    d_w = the torque gust / J, taken as white with the OU's low-frequency density
+    measured: p, v, th, w with the scenario's white noise per sample at the control rate (density std^2 T).
+
+sim.disturbance.Gust interpolates its OU grid points (every corr_time_s / 4) with a Catmull-Rom spline:
+its spectrum follows the OU's to about 5 rad/s and falls fast above 8 rad/s. w_s = SMOOTH_PER_GRID /
+grid_s gives a model no rougher than the spline from 1 to 11.5 rad/s (tests/test_lqg_bound.py), where
+the error lives (above, the model keeps < 0.1 % of its low-frequency density); `smooth_rad_s` lets a
+caller try others (gusty: w_s 8 rad/s; 12 rad/s is rougher than the spline from 8 rad/s up).
+
+For a penalty lambda the LQG controller minimises E[p^2] + lambda E[u^2]; sweeping lambda traces the least
+RMS p for each RMS u (for Gaussian signals no causal controller, linear or not, does better for a given
+E[u^2]). The rotors saturate when |u| passes the axis's authority a = 2 l (f_hover - f_min) / J (the
+prioritised mixer holds the thrust, so the slower rotor of the pair meets w_min first). A linear
+controller's u is Gaussian, so an axis saturates a share erfc(a / (sqrt2 sigma_u)) of the cycles; the
+bound is the least sqrt(rms_x^2 + rms_y^2) over the two axes' lambdas with the shares' sum within the cap.
+Left out, each of which only makes the real problem harder: the z axis, the mission's own tilt, the thrust
+the z loop moves, yaw, the plant's uncertainty (the real controller knows only the nominal vehicle), the
+take-off. A nonlinear controller that keeps u bounded is not bounded by this (its u is not Gaussian).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+SMOOTH_PER_GRID = 3.0  # w_s * grid_s of the gust model (see the module docstring)
+
+
+@dataclass(frozen=True)
+class AxisModel:
+    """One horizontal axis about hover. SI: m, s, rad; gust_std_m_s2 = the force gust's std / mass."""
+
+    g_m_s2: float
+    gust_std_m_s2: float
+    gust_corr_s: float
+    smooth_rad_s: float
+    torque_std_rad_s2: float
+    torque_corr_s: float
+    pos_std_m: float
+    vel_std_m_s: float
+    att_std_rad: float
+    rate_std_rad_s: float
+    rate_hz: float
+    authority_rad_s2: float
+
+
+def axis_models(sc, smooth_rad_s: float | None = None) -> tuple[AxisModel, AxisModel]:  # noqa: ANN001
+    """(x axis, y axis) of a scenario (sim.scenario.Scenario) with gust or no force disturbance."""
+    p = sc.true
+    f_hover = p.mass_kg * p.g_m_s2 / 4.0
+    f_min = p.k_fw_n_s2 * p.w_min_rad_s**2
+    room = 2.0 * p.arm_length_m * max(f_hover - f_min, 0.0)  # N m, one rotor pair
+    s = sc.sensors
+    out = []
+    for force, torque, inertia in ((sc.disturbance.force[0], sc.disturbance.torque[1], p.jy_kg_m2),
+                                   (sc.disturbance.force[1], sc.disturbance.torque[0], p.jx_kg_m2)):
+        corr = force.corr_time_s if force.type == "gust" else 1.0
+        grid = force.grid_s if force.type == "gust" and force.grid_s else corr / 4.0
+        t_corr = torque.corr_time_s if torque.type == "gust" else 1.0
+        out.append(AxisModel(
+            p.g_m_s2, (force.std if force.type == "gust" else 0.0) / p.mass_kg, corr,
+            smooth_rad_s if smooth_rad_s is not None else SMOOTH_PER_GRID / grid,
+            (torque.std if torque.type == "gust" else 0.0) / inertia, t_corr,
+            s.pos_std_m, s.vel_std_m_s, s.att_std_rad, s.rate_std_rad_s, float(sc.control_rate_hz),
+            room / inertia))
+    return out[0], out[1]
+
+
+def care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Stabilising solution X of A^T X + X A - X B R^-1 B^T X + Q = 0, by the matrix sign function of the
+    Hamiltonian (robust to the repeated eigenvalues of the gust model's uncontrollable states)."""
+    n = a.shape[0]
+    z = np.block([[a, -b @ np.linalg.solve(r, b.T)], [-q, -a.T]])
+    for _ in range(100):
+        c = abs(np.linalg.det(z)) ** (1.0 / (2 * n))  # determinant scaling
+        z_next = 0.5 * (z / c + c * np.linalg.inv(z))
+        done = np.linalg.norm(z_next - z, 1) < 1e-12 * np.linalg.norm(z_next, 1)
+        z = z_next
+        if done:
+            break
+    w11, w12, w21, w22 = z[:n, :n], z[:n, n:], z[n:, :n], z[n:, n:]
+    x = np.linalg.lstsq(np.vstack([w12, w22 + np.eye(n)]), -np.vstack([w11 + np.eye(n), w21]), rcond=None)[0]
+    return 0.5 * (x + x.T)
+
+
+def lyapunov(a: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """S with A S + S A^T + W = 0 (A stable)."""
+    n = a.shape[0]
+    m = np.kron(np.eye(n), a) + np.kron(a, np.eye(n))
+    s = np.linalg.solve(m, -w.reshape(-1)).reshape(n, n)
+    return 0.5 * (s + s.T)
+
+
+def plant(m: AxisModel) -> tuple[np.ndarray, ...]:
+    """(A, B, G, W, C, V): states p, v, th, w, d_ou, d_1, d; process noise G (W) on d_ou and w; C, V the
+    measurements p, v, th, w and their densities."""
+    ws = m.smooth_rad_s
+    a = np.zeros((7, 7))
+    a[0, 1] = 1.0
+    a[1, 2], a[1, 6] = m.g_m_s2, 1.0
+    a[2, 3] = 1.0
+    a[4, 4] = -1.0 / m.gust_corr_s
+    a[5, 4], a[5, 5] = ws, -ws
+    a[6, 5], a[6, 6] = ws, -ws
+    b = np.zeros((7, 1))
+    b[3, 0] = 1.0
+    g = np.zeros((7, 2))
+    g[4, 0] = g[3, 1] = 1.0
+    w = np.diag([2.0 * m.gust_std_m_s2**2 / m.gust_corr_s, 2.0 * m.torque_std_rad_s2**2 * m.torque_corr_s])
+    c = np.eye(7)[:4]
+    t = 1.0 / m.rate_hz
+    floor = 1e-12  # keeps the noise densities invertible with exact sensing
+    v = np.diag([max(x * x * t, floor) for x in (m.pos_std_m, m.vel_std_m_s, m.att_std_rad, m.rate_std_rad_s)])
+    return a, b, g, w, c, v
+
+
+def lqg_point(m: AxisModel, lam: float) -> tuple[float, float]:
+    """(RMS p in m, RMS u in rad/s^2) of the closed loop of the LQG controller with penalty lam."""
+    a, b, g, w, c, v = plant(m)
+    qn = g @ w @ g.T + np.diag([1e-12, 1e-12, 1e-12, 0.0, 0.0, 1e-12, 1e-12])  # every chain state excited
+    p = care(a.T, c.T, qn, v)
+    gain_l = p @ c.T @ np.linalg.inv(v)  # Kalman gain
+    q = np.zeros((7, 7))
+    q[0, 0] = 1.0
+    x = care(a, b, q, np.array([[lam]]))
+    k = b.T @ x / lam  # state feedback u = -K x_hat
+    acl = np.block([[a, -b @ k], [gain_l @ c, a - b @ k - gain_l @ c]])
+    bw = np.block([[g, np.zeros((7, 4))], [np.zeros((7, 2)), gain_l]])
+    wn = np.block([[w, np.zeros((2, 4))], [np.zeros((4, 2)), v]])
+    s = lyapunov(acl, bw @ wn @ bw.T)
+    ku = np.hstack([np.zeros((1, 7)), -k])
+    return math.sqrt(s[0, 0]), math.sqrt(float((ku @ s @ ku.T)[0, 0]))
+
+
+def saturated_share(authority: float, rms_u: float) -> float:
+    """Share of cycles a Gaussian u of this RMS spends beyond +-authority."""
+    return math.erfc(authority / (math.sqrt(2.0) * rms_u)) if rms_u > 0.0 else 0.0
+
+
+@dataclass(frozen=True)
+class Bound:
+    rms_3d_m: float  # sqrt(rms_x^2 + rms_y^2): the horizontal part of the 3D RMS
+    rms_x_m: float
+    rms_y_m: float
+    rms_u_x: float  # rad/s^2
+    rms_u_y: float
+    saturated: float  # share of cycles
+
+
+def bound(models: tuple[AxisModel, AxisModel], cap: float, lams: np.ndarray | None = None) -> Bound:
+    """The least horizontal RMS with the two axes' saturated shares summing to at most cap."""
+    lams = np.logspace(-7, 1, 161) if lams is None else lams
+    curves = [[lqg_point(m, float(lam)) for lam in lams] for m in models]
+    best: Bound | None = None
+    for px, ux in curves[0]:
+        sx = saturated_share(models[0].authority_rad_s2, ux)
+        if sx > cap:
+            continue
+        for py, uy in curves[1]:
+            share = sx + saturated_share(models[1].authority_rad_s2, uy)
+            r = math.hypot(px, py)
+            if share <= cap and (best is None or r < best.rms_3d_m):
+                best = Bound(r, px, py, ux, uy, share)
+    if best is None:
+        raise ValueError(f"no penalty keeps the saturated share within {cap}")
+    return best
