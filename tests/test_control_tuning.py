@@ -71,6 +71,7 @@ def test_r5_gives_back_the_phase_margin_the_r1_filters_take():
     # an x/y gain the caller set is left as set; so is fixed tuning
     assert make_controller("rct", sc.nominal, 1000, **specs, pos_kd=(3.0, 3.0, 25.0)).position.k_p[0] == 3.0
     assert make_controller("rct", sc.nominal, 1000, **specs, tuning="fixed").position.k_p[0] == 4.0
+    assert make_controller("rct", sc.nominal, 1000, **specs, rct_enabled=False).position.k_p[0] == 4.0
 
 
 def test_explicit_options_fixed_tuning_and_the_paper_preset_win():

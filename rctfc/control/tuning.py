@@ -117,7 +117,7 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
         rho_min = (1.0 - u) / (1.0 + u) if cfg.thrust_estimator_rad_s > 0.0 else 1.0  # R4
         g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b * rho_min)
         out["g_p"] = (g, g, cfg.g_p[2])
-    if r1 and not r2:  # R5
+    if r1 and not r2 and cfg.rct_enabled:  # R5
         name = "pos_kd" if cfg.gain_reading == "swapped" else "pos_kp"
         if getattr(cfg, name) == getattr(d, name):
             k = _r5_gain(kp_pos[0], kd_pos[0], out.get("vel_err_filter_rad_s", cfg.vel_err_filter_rad_s),
