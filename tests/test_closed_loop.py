@@ -216,7 +216,8 @@ def test_r5_keeps_the_gusty_cascade_from_the_oscillation_that_crashed_seed_0():
 
 
 # scenario -> (max saturated %, max 3D RMS m) over 16 s; issue 12's targets except gusty, whose 0.03 m the
-# default misses (its gusts alone give 0.031 m with exact sensing; docs/rct_controller.md "Targets")
+# default misses (0.052 m; with exact sensing 0.021 m: its velocity noise is the bound, docs/rct_controller.md
+# "Targets" and "Round 7")
 STRESS_BOUNDS = {"paper_delay": (1.0, 0.03), "paper_lag": (1.0, 0.03), "paper_mocap": (1.0, 0.03),
                  "paper_noisy": (1.0, 0.06), "gusty": (2.0, 0.06)}
 

@@ -66,8 +66,12 @@ def test_r5_gives_back_the_phase_margin_the_r1_filters_take():
     assert xy_phase_margin_deg(k, 4.0, 30.0, 30.0, 100.0, 20.0) >= PM_MIN_DEG
     assert xy_phase_margin_deg(k + 0.01, 4.0, 30.0, 30.0, 100.0, 20.0) < PM_MIN_DEG
     # the margin falls as k_p rises (R5's bisection relies on it)
-    pms = [xy_phase_margin_deg(x, 4.0, 30.0, 30.0, 100.0, 20.0) for x in (0.5, 1.0, 2.0, 3.0, 4.0, 6.0)]
-    assert pms == sorted(pms, reverse=True)
+    pms = [xy_phase_margin_deg(x, 4.0, 30.0, 30.0, 100.0, 20.0) for x in (0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 20.0)]
+    assert pms == sorted(pms, reverse=True) and pms[-1] < 0.0  # an unstable loop reads negative
+    # where halving k_p cannot reach the margin (a slow attitude loop), R5 leaves the gain alone
+    slow = make_controller("rct", sc.nominal, 1000, **specs, att_kd=(49.0, 49.0, 25.0), att_kp=(14.0, 14.0, 10.0))
+    assert slow.position.k_p[0] == 4.0
+    assert make_controller("rct", sc.nominal, 1000, **specs, stages="position").position.k_p[0] == 4.0
     # an x/y gain the caller set is left as set; so is fixed tuning
     assert make_controller("rct", sc.nominal, 1000, **specs, pos_kd=(3.0, 3.0, 25.0)).position.k_p[0] == 3.0
     assert make_controller("rct", sc.nominal, 1000, **specs, tuning="fixed").position.k_p[0] == 4.0

@@ -8,41 +8,58 @@ import math
 import numpy as np
 import pytest
 
-from rctfc.study.lqg_bound import SMOOTH_PER_GRID, axis_models, bound, care, lqg_point, plant, saturated_share
+from rctfc.study.lqg_bound import (
+    N_STATES,
+    SMOOTH_PER_GRID,
+    axis_models,
+    bound,
+    care,
+    lqg_gains,
+    lqg_point,
+    plant,
+    saturated_share,
+)
 from sim.disturbance import Gust
 from sim.scenario import load_scenario
 
 
-def test_care_solves_the_riccati_equation():
+def test_care_solves_the_regulator_and_the_filter_riccati_equations():
     m = axis_models(load_scenario("gusty"))[1]
-    a, b, _, _, _, _ = plant(m)
-    q = np.diag([1.0, 0, 0, 0, 0, 0, 0])
+    a, b, g, w, c, v = plant(m)
+    q = np.zeros((N_STATES, N_STATES))
+    q[0, 0] = 1.0
     r = np.array([[1e-3]])
     x = care(a, b, q, r)
     residual = a.T @ x + x @ a - x @ b @ np.linalg.solve(r, b.T) @ x + q
     assert np.max(np.abs(residual)) < 1e-6 * np.max(np.abs(x))
     assert np.all(np.linalg.eigvals(a - b @ np.linalg.solve(r, b.T) @ x).real < 0.0)  # stabilising
+    for sensors in ("stated", "exact"):  # the filter's, with the noise floor when sensing is exact
+        mm = m if sensors == "stated" else dataclasses.replace(m, pos_std_m=0.0, vel_std_m_s=0.0, att_std_rad=0.0,
+                                                             rate_std_rad_s=0.0, torque_std_rad_s2=0.0)
+        a, _, g, w, c, v = plant(mm)
+        _, gain_l = lqg_gains(mm, 1e-3)
+        assert np.all(np.linalg.eigvals(a - gain_l @ c).real < 0.0)
+
+
+def test_scenarios_the_model_would_misread_are_refused():
+    for name in ("paper", "paper_noisy", "paper_delay"):
+        with pytest.raises(ValueError, match="lqg bound: scenario"):
+            axis_models(load_scenario(name))
 
 
 def test_closed_loop_rms_matches_a_simulation_of_the_same_loop():
-    """The Lyapunov covariance against an Euler-Maruyama run of plant, Kalman filter and LQR (200 s at 1 kHz),
-    with the process noise and the per-sample sensor noise drawn as the scenario states them."""
+    """The Lyapunov covariance against an Euler-Maruyama run of plant (with its 20 ms motor lag), Kalman
+    filter and LQR (200 s at 1 kHz), the sensor noise drawn per sample with the scenario's stated stds."""
     m = axis_models(load_scenario("gusty"))[1]
     lam = 3e-3
     rms_p, rms_u = lqg_point(m, lam)
-    a, b, g, w, c, v = plant(m)
-    # the controller's gains, as lqg_point builds them
-    from rctfc.study.lqg_bound import care as _care
-
-    qn = g @ w @ g.T + np.diag([1e-12, 1e-12, 1e-12, 0.0, 0.0, 1e-12, 1e-12])
-    gain_l = _care(a.T, c.T, qn, v) @ c.T @ np.linalg.inv(v)
-    q = np.zeros((7, 7))
-    q[0, 0] = 1.0
-    k = b.T @ _care(a, b, q, np.array([[lam]])) / lam
+    a, b, g, w, c, _ = plant(m)
+    k, gain_l = lqg_gains(m, lam)
     dt, n = 1e-3, 200_000
     rng = np.random.default_rng(1)
-    x, xh = np.zeros(7), np.zeros(7)
-    meas_std = np.sqrt(np.diag(v) / dt)  # density sigma^2 T -> per-sample sigma at T = dt
+    x, xh = np.zeros(N_STATES), np.zeros(N_STATES)
+    assert m.rate_hz == 1.0 / dt
+    meas_std = np.array([m.pos_std_m, m.vel_std_m_s, m.att_std_rad, m.rate_std_rad_s])  # per sample, as stated
     proc = rng.standard_normal((n, 2)) * np.sqrt(np.diag(w) * dt)
     sens = rng.standard_normal((n, 4)) * meas_std
     ps, us = np.empty(n), np.empty(n)
@@ -87,8 +104,9 @@ def test_gusty_bound_and_how_it_moves():
     assert x_axis.authority_rad_s2 == pytest.approx(2.31, abs=0.01)
     lams = np.logspace(-6, 0, 61)
     b1 = bound((x_axis, y_axis), 0.01, lams)
-    assert 0.01 < b1.rms_3d_m < 0.03 and b1.saturated <= 0.01
+    assert 0.01 < b1.rms_3d_m < 0.03 and b1.saturated_share <= 0.01
     assert bound((x_axis, y_axis), 0.05, lams).rms_3d_m < b1.rms_3d_m  # more saturation allowed: less error
+    assert x_axis.motor_tau_s == 0.02
     exact = [dataclasses.replace(m, pos_std_m=0.0, vel_std_m_s=0.0, att_std_rad=0.0, rate_std_rad_s=0.0)
              for m in (x_axis, y_axis)]
     assert bound(tuple(exact), 0.01, lams).rms_3d_m < 0.3 * b1.rms_3d_m  # the sensor noise is what costs

@@ -15,6 +15,7 @@ import dataclasses
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -22,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 CAPS = (0.005, 0.01, 0.02, 0.05)
 
 
-def rows(scenario: str) -> list[dict]:
+def rows(scenario: str) -> list[dict[str, Any]]:
     from rctfc.study.lqg_bound import axis_models, bound
     from sim.scenario import load_scenario
 
@@ -45,12 +46,13 @@ def rows(scenario: str) -> list[dict]:
     return out
 
 
-def markdown(table: list[dict]) -> str:
+def markdown(table: list[dict[str, Any]]) -> str:
     lines = ["| gust model | sensors | saturated cap | horizontal RMS bound (m) | x / y (m) | "
              "RMS angular acc. x / y (rad/s^2) |", "|---|---|---|---|---|---|"]
     for r in table:
         lines.append(f"| {r['gust_model']} | {r['sensors']} | {100 * r['cap']:g} % | {r['rms_3d_m']:.4f} | "
-                     f"{r['rms_x_m']:.4f} / {r['rms_y_m']:.4f} | {r['rms_u_x']:.2f} / {r['rms_u_y']:.2f} |")
+                     f"{r['rms_x_m']:.4f} / {r['rms_y_m']:.4f} | "
+                     f"{r['rms_u_x_rad_s2']:.2f} / {r['rms_u_y_rad_s2']:.2f} |")
     a = table[0]
     lines.append("")
     lines.append(f"Authority (rotor pair, thrust held): x (pitch) {a['authority_x_rad_s2']:.2f}, "
@@ -63,7 +65,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default="gusty", help="scenario name or file (default: gusty)")
     ap.add_argument("--out", type=Path, default=None, help="folder for bound.json and bound.md")
     args = ap.parse_args(argv)
-    table = rows(args.scenario)
+    from rctfc.errors import InputError
+
+    try:
+        table = rows(args.scenario)
+    except (InputError, ValueError) as e:
+        print(str(e), file=sys.stderr)
+        return 2
     md = markdown(table)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)

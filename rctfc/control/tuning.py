@@ -23,7 +23,17 @@ sensing (all specs 0) and mocap-grade sensing leave every default as it is. Per 
        acceleration by 1 / rho on a heavy plant (rho < 1), and with it the velocity noise that reaches q^r.
        Where R2 lowers g_p, R2 budgets for the heaviest plant of the stated uncertainty u
        (stability_uncertainty): g_p times rho_min = (1 - u) / (1 + u). Where R1 applies without R2 (white
-       velocity noise above the band, filtered with lag), the estimate is off (thrust_estimator_rad_s = 0).
+       velocity noise above the band, filtered with lag), the estimate is off (thrust_estimator_rad_s = 0);
+  (R5) R1's two low-passes sit inside the x/y loop and take its phase margin (xy_phase_margin_deg: the
+       (s+2)^2 default over the nominal (s+10)^2 attitude loop has 34.5 deg, with both low-passes at 30
+       rad/s 20.7 deg). Where R1 applies without R2, with the RCT on and the attitude loop offboard
+       (stages 'all', swapped gain reading), the x/y position-error gain k_p (RCTConfig.pos_kd in the
+       swapped reading) falls to the largest value whose margin is at least PM_MIN_DEG; k_d stays. If
+       halving k_p cannot reach it, k_p is left as it is (R5 cannot help there). Not with R2: the x/y
+       compensator is then slow (g_p ~5) and the PD terms carry the disturbance (R5 cost paper_noisy
+       0.0167 -> 0.0201 m, its Monte Carlo median 0.0155 -> 0.0193 m, and saved none of its 7 lost
+       plants); not with the RCT off (the PD terms carry it too). The margin's model leaves out the motor
+       lag (about 4 deg at gusty's crossover), the soft start and the attitude filter.
 The thresholds are set so that the rules switch on only where the default saturates (measured on the
 shipped scenarios, docs/rct_controller.md "Targets"): paper, paper_delay, paper_lag (exact state) and
 paper_mocap keep the defaults; paper_noisy gets R1-R3 with R4's g_p budget; gusty (white 2 cm/s velocity
@@ -49,21 +59,23 @@ PM_MIN_DEG = 28.0
 
 
 def xy_phase_margin_deg(k_p: float, k_d: float, w_vel_rad_s: float, w_cmd_rad_s: float,
-                        att_kp: float, att_kd: float) -> float:
-    """(R5) Phase margin (deg) of the nominal x/y loop L = (k_p + k_d s F_v) F_c A / s^2: the PD law on the
-    error, F_v, F_c the first-order low-passes on e' and on the command (0 = none), A = K_p / (s^2 + K_d s +
-    K_p) the nominal attitude loop (the RCT makes each loop nominal; its x/y compensator acts beside it)."""
+                        k_att_q: float, k_att_w: float) -> float:
+    """(R5) Phase margin (deg, in (-180, 180]) of the nominal x/y loop L = (k_p + k_d s F_v) F_c A / s^2: the
+    PD law on the error (k_p in 1/s^2, k_d in 1/s), F_v, F_c the first-order low-passes on e' and on the
+    command (rad/s, 0 = none), A = K_q / (s^2 + K_w s + K_q) the nominal attitude loop with the gains on
+    e_q (k_att_q, 1/s^2) and on e_w (k_att_w, 1/s) after the gain reading (the RCT makes each loop nominal;
+    its x/y compensator acts beside it)."""
     def loop(w: float) -> complex:
         s = 1j * w
         f_v = w_vel_rad_s / (s + w_vel_rad_s) if w_vel_rad_s > 0.0 else 1.0
         f_c = w_cmd_rad_s / (s + w_cmd_rad_s) if w_cmd_rad_s > 0.0 else 1.0
-        return (k_p + k_d * s * f_v) * f_c * att_kp / (s * s + att_kd * s + att_kp) / (s * s)
+        return (k_p + k_d * s * f_v) * f_c * k_att_q / (s * s + k_att_w * s + k_att_q) / (s * s)
 
     lo, hi = 1e-3, 1e3  # |L| falls through 1 once: bisect in log w
     for _ in range(80):
         mid = math.sqrt(lo * hi)
         lo, hi = (mid, hi) if abs(loop(mid)) > 1.0 else (lo, mid)
-    return 180.0 + math.degrees(cmath.phase(loop(lo)))
+    return math.degrees(cmath.phase(-loop(lo)))  # 180 deg + arg L, wrapped
 
 
 def estimator_noise_m_s(pos_std_m: float, w_e_rad_s: float, rate_hz: float) -> float:
@@ -117,8 +129,8 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
         rho_min = (1.0 - u) / (1.0 + u) if cfg.thrust_estimator_rad_s > 0.0 else 1.0  # R4
         g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b * rho_min)
         out["g_p"] = (g, g, cfg.g_p[2])
-    if r1 and not r2 and cfg.rct_enabled:  # R5
-        name = "pos_kd" if cfg.gain_reading == "swapped" else "pos_kp"
+    if r1 and not r2 and cfg.rct_enabled and cfg.stages == "all" and cfg.gain_reading == "swapped":  # R5
+        name = "pos_kd"  # the position-error gain in the swapped reading
         if getattr(cfg, name) == getattr(d, name):
             k = _r5_gain(kp_pos[0], kd_pos[0], out.get("vel_err_filter_rad_s", cfg.vel_err_filter_rad_s),
                          out.get("cmd_filter_rad_s", cfg.cmd_filter_rad_s), kp_att[0], kd_att[0])
@@ -130,14 +142,19 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     return out
 
 
-def _r5_gain(k_p: float, k_d: float, w_vel: float, w_cmd: float, att_kp: float, att_kd: float) -> float:
-    """(R5) The largest x/y k_p <= k_p with xy_phase_margin_deg >= PM_MIN_DEG (the margin falls as k_p rises)."""
-    if xy_phase_margin_deg(k_p, k_d, w_vel, w_cmd, att_kp, att_kd) >= PM_MIN_DEG:
+def _r5_gain(k_p: float, k_d: float, w_vel_rad_s: float, w_cmd_rad_s: float, k_att_q: float,
+             k_att_w: float) -> float:
+    """(R5) The largest x/y k_p <= k_p with xy_phase_margin_deg >= PM_MIN_DEG (the margin falls as k_p rises),
+    or k_p itself when even k_p / 2 falls short."""
+    def margin(k: float) -> float:
+        return xy_phase_margin_deg(k, k_d, w_vel_rad_s, w_cmd_rad_s, k_att_q, k_att_w)
+
+    if margin(k_p) >= PM_MIN_DEG or margin(0.5 * k_p) < PM_MIN_DEG:
         return k_p
-    lo, hi = 0.0, k_p
+    lo, hi = 0.5 * k_p, k_p
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if xy_phase_margin_deg(mid, k_d, w_vel, w_cmd, att_kp, att_kd) >= PM_MIN_DEG else (lo, mid)
+        lo, hi = (mid, hi) if margin(mid) >= PM_MIN_DEG else (lo, mid)
     return math.floor(lo * 1000.0) / 1000.0  # rounded down: the margin stays >= PM_MIN_DEG
 
 

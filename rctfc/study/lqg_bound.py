@@ -5,10 +5,14 @@ whether that is possible at all, for a controller far better informed than ours:
 plant exactly and is the optimal linear controller (LQG) for its gusts and sensor noise. Per horizontal
 axis, linearised about hover (NED; the y axis is flown by roll, the x axis by pitch):
 
-    p' = v,   v' = g th + d,   th' = w,   w' = u + d_w                       (u: angular acceleration, rad/s^2)
-    d  = the gust force / m: an Ornstein-Uhlenbeck process (std, corr_time_s) through (w_s / (s + w_s))^2
-    d_w = the torque gust / J, taken as white with the OU's low-frequency density
+    p' = v,   v' = g th + d,   th' = w,   w' = a + d_w,   a' = (u - a) / tau_m
+    u: the commanded angular acceleration (rad/s^2), a: the rotors' (first-order motor lag tau_m; a = u when
+    the scenario has none); d = the gust force / m: an Ornstein-Uhlenbeck process (std, corr_time_s) through
+    (w_s / (s + w_s))^2; d_w = the torque gust / J, taken as white with the OU's low-frequency density (a
+    little rougher than the simulated gust: the bound moves by about 3 % without it);
     measured: p, v, th, w with the scenario's white noise per sample at the control rate (density std^2 T).
+    Scenarios with anything else (an estimated velocity, biases, random walks, latency, transport delay,
+    other disturbance types) are refused: the model would misread them.
 
 sim.disturbance.Gust interpolates its OU grid points (every corr_time_s / 4) with a Catmull-Rom spline:
 its spectrum follows the OU's to about 5 rad/s and falls fast above 8 rad/s. w_s = SMOOTH_PER_GRID /
@@ -19,20 +23,26 @@ caller try others (gusty: w_s 8 rad/s; 12 rad/s is rougher than the spline from 
 For a penalty lambda the LQG controller minimises E[p^2] + lambda E[u^2]; sweeping lambda traces the least
 RMS p for each RMS u (for Gaussian signals no causal controller, linear or not, does better for a given
 E[u^2]). The rotors saturate when |u| passes the axis's authority a = 2 l (f_hover - f_min) / J (the
-prioritised mixer holds the thrust, so the slower rotor of the pair meets w_min first). A linear
+prioritised mixer holds the thrust; f_max - f_hover when that is the smaller room). A linear
 controller's u is Gaussian, so an axis saturates a share erfc(a / (sqrt2 sigma_u)) of the cycles; the
-bound is the least sqrt(rms_x^2 + rms_y^2) over the two axes' lambdas with the shares' sum within the cap.
-Left out, each of which only makes the real problem harder: the z axis, the mission's own tilt, the thrust
-the z loop moves, yaw, the plant's uncertainty (the real controller knows only the nominal vehicle), the
-take-off. A nonlinear controller that keeps u bounded is not bounded by this (its u is not Gaussian).
+bound is the least sqrt(rms_x^2 + rms_y^2) over the two axes' lambdas with the shares' sum within the cap
+(saturation judged on the command u, as the simulator counts rotor commands at a limit). Left out, each
+of which only makes the real problem harder: the z axis, the mission's own tilt, the thrust the z loop
+moves, yaw, the plant's uncertainty (the real controller knows only the nominal vehicle), the take-off.
+A nonlinear controller that keeps u bounded is not bounded by this (its u is not Gaussian). A bound
+below a target says the target is not excluded, not that any given structure reaches it.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from sim.scenario import Scenario
 
 SMOOTH_PER_GRID = 3.0  # w_s * grid_s of the gust model (see the module docstring)
 
@@ -53,15 +63,30 @@ class AxisModel:
     rate_std_rad_s: float
     rate_hz: float
     authority_rad_s2: float
+    motor_tau_s: float = 0.0
 
 
-def axis_models(sc, smooth_rad_s: float | None = None) -> tuple[AxisModel, AxisModel]:  # noqa: ANN001
-    """(x axis, y axis) of a scenario (sim.scenario.Scenario) with gust or no force disturbance."""
+def axis_models(sc: Scenario, smooth_rad_s: float | None = None) -> tuple[AxisModel, AxisModel]:
+    """(x axis, y axis) of a scenario whose force disturbances are gusts (or none), torque gusts (or none),
+    white sensor noise on a measured velocity and no transport delay; ValueError names anything else."""
+    s = sc.sensors
+    unsupported = [name for name, bad in (
+        ("sensors.vel_source estimated", s.vel_source != "measured"),
+        ("sensor biases", bool(s.pos_bias_m or s.att_bias_rad or s.rate_bias_rad_s)),
+        ("sensor random walks", bool(s.pos_walk_m_sqrt_s or s.rate_walk_rad_s_sqrt_s)),
+        ("sensors.latency_s", s.latency_s > 0.0),
+        ("transport delay", sc.sensor_delay_s > 0.0 or sc.actuator_delay_s > 0.0),
+        ("motor slew limit", sc.motor_slew_rad_s2 > 0.0),
+        ("a disturbance other than gust", any(a.type not in ("gust", "none")
+                                              for a in (*sc.disturbance.force, *sc.disturbance.torque))),
+    ) if bad]
+    if unsupported:
+        raise ValueError(f"lqg bound: scenario {sc.name!r} has {', '.join(unsupported)} (allowed: gust or no "
+                         "disturbances, white noise on measured position, velocity, attitude and rates)")
     p = sc.true
     f_hover = p.mass_kg * p.g_m_s2 / 4.0
-    f_min = p.k_fw_n_s2 * p.w_min_rad_s**2
-    room = 2.0 * p.arm_length_m * max(f_hover - f_min, 0.0)  # N m, one rotor pair
-    s = sc.sensors
+    room_f = min(f_hover - p.k_fw_n_s2 * p.w_min_rad_s**2, p.k_fw_n_s2 * p.w_max_rad_s**2 - f_hover)
+    room = 2.0 * p.arm_length_m * max(room_f, 0.0)  # N m, one rotor pair
     out = []
     for force, torque, inertia in ((sc.disturbance.force[0], sc.disturbance.torque[1], p.jy_kg_m2),
                                    (sc.disturbance.force[1], sc.disturbance.torque[0], p.jx_kg_m2)):
@@ -73,7 +98,7 @@ def axis_models(sc, smooth_rad_s: float | None = None) -> tuple[AxisModel, AxisM
             smooth_rad_s if smooth_rad_s is not None else SMOOTH_PER_GRID / grid,
             (torque.std if torque.type == "gust" else 0.0) / inertia, t_corr,
             s.pos_std_m, s.vel_std_m_s, s.att_std_rad, s.rate_std_rad_s, float(sc.control_rate_hz),
-            room / inertia))
+            room / inertia, sc.motor_tau_s))
     return out[0], out[1]
 
 
@@ -83,12 +108,14 @@ def care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarr
     n = a.shape[0]
     z = np.block([[a, -b @ np.linalg.solve(r, b.T)], [-q, -a.T]])
     for _ in range(100):
-        c = abs(np.linalg.det(z)) ** (1.0 / (2 * n))  # determinant scaling
+        c = math.exp(np.linalg.slogdet(z)[1] / (2 * n))  # determinant scaling
         z_next = 0.5 * (z / c + c * np.linalg.inv(z))
         done = np.linalg.norm(z_next - z, 1) < 1e-12 * np.linalg.norm(z_next, 1)
         z = z_next
         if done:
             break
+    else:
+        raise ValueError("care: the sign iteration did not converge (eigenvalues near the imaginary axis)")
     w11, w12, w21, w22 = z[:n, :n], z[:n, n:], z[n:, :n], z[n:, n:]
     x = np.linalg.lstsq(np.vstack([w12, w22 + np.eye(n)]), -np.vstack([w11 + np.eye(n), w21]), rcond=None)[0]
     return 0.5 * (x + x.T)
@@ -102,44 +129,57 @@ def lyapunov(a: np.ndarray, w: np.ndarray) -> np.ndarray:
     return 0.5 * (s + s.T)
 
 
+N_STATES = 8  # p, v, th, w, a, d_ou, d_1, d
+P, V, TH, W, A, D_OU, D_1, D = range(N_STATES)
+
+
 def plant(m: AxisModel) -> tuple[np.ndarray, ...]:
-    """(A, B, G, W, C, V): states p, v, th, w, d_ou, d_1, d; process noise G (W) on d_ou and w; C, V the
-    measurements p, v, th, w and their densities."""
+    """(A, B, G, W, C, V): states P..D above; process noise G (W) on d_ou and w; C, V the measurements p, v,
+    th, w and their densities (per-sample std^2 x T)."""
     ws = m.smooth_rad_s
-    a = np.zeros((7, 7))
-    a[0, 1] = 1.0
-    a[1, 2], a[1, 6] = m.g_m_s2, 1.0
-    a[2, 3] = 1.0
-    a[4, 4] = -1.0 / m.gust_corr_s
-    a[5, 4], a[5, 5] = ws, -ws
-    a[6, 5], a[6, 6] = ws, -ws
-    b = np.zeros((7, 1))
-    b[3, 0] = 1.0
-    g = np.zeros((7, 2))
-    g[4, 0] = g[3, 1] = 1.0
+    a = np.zeros((N_STATES, N_STATES))
+    a[P, V] = 1.0
+    a[V, TH], a[V, D] = m.g_m_s2, 1.0
+    a[TH, W] = 1.0
+    a[W, A] = 1.0
+    a[D_OU, D_OU] = -1.0 / m.gust_corr_s
+    a[D_1, D_OU], a[D_1, D_1] = ws, -ws
+    a[D, D_1], a[D, D] = ws, -ws
+    b = np.zeros((N_STATES, 1))
+    tau = max(m.motor_tau_s, 1e-4)  # no lag: a follows u within 0.1 ms (the control period is >= 1 ms)
+    a[A, A], b[A, 0] = -1.0 / tau, 1.0 / tau
+    g = np.zeros((N_STATES, 2))
+    g[D_OU, 0] = g[W, 1] = 1.0
     w = np.diag([2.0 * m.gust_std_m_s2**2 / m.gust_corr_s, 2.0 * m.torque_std_rad_s2**2 * m.torque_corr_s])
-    c = np.eye(7)[:4]
+    c = np.eye(N_STATES)[:4]
     t = 1.0 / m.rate_hz
     floor = 1e-12  # keeps the noise densities invertible with exact sensing
     v = np.diag([max(x * x * t, floor) for x in (m.pos_std_m, m.vel_std_m_s, m.att_std_rad, m.rate_std_rad_s)])
     return a, b, g, w, c, v
 
 
+def lqg_gains(m: AxisModel, lam: float) -> tuple[np.ndarray, np.ndarray]:
+    """(K, L): the state feedback u = -K x_hat minimising E[p^2] + lam E[u^2], and the Kalman gain."""
+    a, b, g, w, c, v = plant(m)
+    excite = np.zeros(N_STATES)
+    excite[[P, V, TH, W, A, D_1, D]] = 1e-12  # every state driven a little: the filter's CARE stays regular
+    p = care(a.T, c.T, g @ w @ g.T + np.diag(excite), v)
+    q = np.zeros((N_STATES, N_STATES))
+    q[P, P] = 1.0
+    k = b.T @ care(a, b, q, np.array([[lam]])) / lam
+    return k, p @ c.T @ np.linalg.inv(v)
+
+
 def lqg_point(m: AxisModel, lam: float) -> tuple[float, float]:
     """(RMS p in m, RMS u in rad/s^2) of the closed loop of the LQG controller with penalty lam."""
     a, b, g, w, c, v = plant(m)
-    qn = g @ w @ g.T + np.diag([1e-12, 1e-12, 1e-12, 0.0, 0.0, 1e-12, 1e-12])  # every chain state excited
-    p = care(a.T, c.T, qn, v)
-    gain_l = p @ c.T @ np.linalg.inv(v)  # Kalman gain
-    q = np.zeros((7, 7))
-    q[0, 0] = 1.0
-    x = care(a, b, q, np.array([[lam]]))
-    k = b.T @ x / lam  # state feedback u = -K x_hat
+    k, gain_l = lqg_gains(m, lam)
+    n = N_STATES
     acl = np.block([[a, -b @ k], [gain_l @ c, a - b @ k - gain_l @ c]])
-    bw = np.block([[g, np.zeros((7, 4))], [np.zeros((7, 2)), gain_l]])
+    bw = np.block([[g, np.zeros((n, 4))], [np.zeros((n, 2)), gain_l]])
     wn = np.block([[w, np.zeros((2, 4))], [np.zeros((4, 2)), v]])
     s = lyapunov(acl, bw @ wn @ bw.T)
-    ku = np.hstack([np.zeros((1, 7)), -k])
+    ku = np.hstack([np.zeros((1, n)), -k])
     return math.sqrt(s[0, 0]), math.sqrt(float((ku @ s @ ku.T)[0, 0]))
 
 
@@ -153,9 +193,9 @@ class Bound:
     rms_3d_m: float  # sqrt(rms_x^2 + rms_y^2): the horizontal part of the 3D RMS
     rms_x_m: float
     rms_y_m: float
-    rms_u_x: float  # rad/s^2
-    rms_u_y: float
-    saturated: float  # share of cycles
+    rms_u_x_rad_s2: float  # RMS commanded angular acceleration
+    rms_u_y_rad_s2: float
+    saturated_share: float  # of the control cycles, 0..1
 
 
 def bound(models: tuple[AxisModel, AxisModel], cap: float, lams: np.ndarray | None = None) -> Bound:
