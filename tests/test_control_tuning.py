@@ -68,9 +68,10 @@ def test_r5_gives_back_the_phase_margin_the_r1_filters_take():
     # the margin falls as k_p rises (R5's bisection relies on it)
     pms = [xy_phase_margin_deg(x, 4.0, 30.0, 30.0, 100.0, 20.0) for x in (0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 20.0)]
     assert pms == sorted(pms, reverse=True) and pms[-1] < 0.0  # an unstable loop reads negative
-    # where halving k_p cannot reach the margin (a slow attitude loop), R5 leaves the gain alone
+    # where halving k_p cannot reach the margin (a slow attitude loop), R5 goes no further than half
     slow = make_controller("rct", sc.nominal, 1000, **specs, att_kd=(49.0, 49.0, 25.0), att_kp=(14.0, 14.0, 10.0))
-    assert slow.position.k_p[0] == 4.0
+    assert slow.position.k_p[0] == 2.0
+    assert xy_phase_margin_deg(2.0, 4.0, 30.0, 30.0, 49.0, 14.0) < PM_MIN_DEG
     assert make_controller("rct", sc.nominal, 1000, **specs, stages="position").position.k_p[0] == 4.0
     # an x/y gain the caller set is left as set; so is fixed tuning
     assert make_controller("rct", sc.nominal, 1000, **specs, pos_kd=(3.0, 3.0, 25.0)).position.k_p[0] == 3.0

@@ -28,8 +28,8 @@ sensing (all specs 0) and mocap-grade sensing leave every default as it is. Per 
        (s+2)^2 default over the nominal (s+10)^2 attitude loop has 34.5 deg, with both low-passes at 30
        rad/s 20.7 deg). Where R1 applies without R2, with the RCT on and the attitude loop offboard
        (stages 'all', swapped gain reading), the x/y position-error gain k_p (RCTConfig.pos_kd in the
-       swapped reading) falls to the largest value whose margin is at least PM_MIN_DEG; k_d stays. If
-       halving k_p cannot reach it, k_p is left as it is (R5 cannot help there). Not with R2: the x/y
+       swapped reading) falls to the largest value whose margin is at least PM_MIN_DEG, and at most to half;
+       k_d stays. Not with R2: the x/y
        compensator is then slow (g_p ~5) and the PD terms carry the disturbance (R5 cost paper_noisy
        0.0167 -> 0.0201 m, its Monte Carlo median 0.0155 -> 0.0193 m, and saved none of its 7 lost
        plants); not with the RCT off (the PD terms carry it too). The margin's model leaves out the motor
@@ -145,12 +145,14 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
 def _r5_gain(k_p: float, k_d: float, w_vel_rad_s: float, w_cmd_rad_s: float, k_att_q: float,
              k_att_w: float) -> float:
     """(R5) The largest x/y k_p <= k_p with xy_phase_margin_deg >= PM_MIN_DEG (the margin falls as k_p rises),
-    or k_p itself when even k_p / 2 falls short."""
+    at least k_p / 2 (where even that falls short, k_p / 2: the most margin R5 may buy)."""
     def margin(k: float) -> float:
         return xy_phase_margin_deg(k, k_d, w_vel_rad_s, w_cmd_rad_s, k_att_q, k_att_w)
 
-    if margin(k_p) >= PM_MIN_DEG or margin(0.5 * k_p) < PM_MIN_DEG:
+    if margin(k_p) >= PM_MIN_DEG:
         return k_p
+    if margin(0.5 * k_p) < PM_MIN_DEG:
+        return 0.5 * k_p
     lo, hi = 0.5 * k_p, k_p
     for _ in range(40):
         mid = 0.5 * (lo + hi)
