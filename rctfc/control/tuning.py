@@ -28,17 +28,18 @@ sensing (all specs 0) and mocap-grade sensing leave every default as it is. Per 
        (s+2)^2 default over the nominal (s+10)^2 attitude loop has 34.5 deg, with both low-passes at 30
        rad/s 20.7 deg). Where R1 applies without R2, with the RCT on and the attitude loop offboard
        (stages 'all', swapped gain reading), the x/y position-error gain k_p (RCTConfig.pos_kd in the
-       swapped reading) falls to the largest value whose margin is at least PM_MIN_DEG, and at most to half;
-       k_d stays. Not with R2: the x/y
-       compensator is then slow (g_p ~5) and the PD terms carry the disturbance (R5 cost paper_noisy
-       0.0167 -> 0.0201 m, its Monte Carlo median 0.0155 -> 0.0193 m, and saved none of its 7 lost
-       plants); not with the RCT off (the PD terms carry it too). The margin's model leaves out the motor
-       lag (about 4 deg at gusty's crossover), the soft start and the attitude filter.
+       swapped reading) falls to the largest value whose margin is at least PM_MIN_DEG, and at most to
+       half; k_d stays. Not with R2: the x/y compensator is then slow (g_p ~5) and the PD terms carry the
+       disturbance (R5 cost paper_noisy 0.0167 -> 0.0201 m, its Monte Carlo median 0.0155 -> 0.0193 m, and
+       saved none of its 7 lost plants); not with the RCT off (the PD terms carry it too). The margin's
+       model leaves out the motor lag (about 4 deg at gusty's crossover), the soft start and the attitude
+       filter.
 The thresholds are set so that the rules switch on only where the default saturates (measured on the
 shipped scenarios, docs/rct_controller.md "Targets"): paper, paper_delay, paper_lag (exact state) and
 paper_mocap keep the defaults; paper_noisy gets R1-R3 with R4's g_p budget; gusty (white 2 cm/s velocity
 noise) R1 with the estimate off, and R5 (x/y k_p 4 -> 2.253). PM_MIN_DEG was chosen on gusty's gust and
-noise seeds 0-19 (in-process): k_p 4 loses 5 of 20, 3.06 (24.5 deg) 2, and 1.5-2.5 (31-27 deg) none.
+noise seeds 0-19 (in-process): k_p 4 loses 5 of 20, 3.06 (24.5 deg) 2, and 1.5-2.5 (31-27 deg) none;
+over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
 An option the caller set to other than its default value is left as set.
 """
 
