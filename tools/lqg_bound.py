@@ -28,7 +28,6 @@ def rows(scenario: str) -> list[dict[str, Any]]:
     from sim.scenario import load_scenario
 
     sc = load_scenario(scenario)
-    base = axis_models(sc)
     out = []
     for label, smooth in (("w_s = 3 / grid_s (no rougher than the gust to 11.5 rad/s)", None),
                           ("w_s = 12 rad/s (rougher)", 12.0)):
@@ -41,8 +40,8 @@ def rows(scenario: str) -> list[dict[str, Any]]:
                 b = bound(models, cap)
                 out.append({"scenario": scenario, "gust_model": label, "smooth_rad_s": models[0].smooth_rad_s,
                             "sensors": sensors, "cap": cap, **dataclasses.asdict(b),
-                            "authority_x_rad_s2": base[0].authority_rad_s2,
-                            "authority_y_rad_s2": base[1].authority_rad_s2})
+                            "authority_x_rad_s2": models[0].authority_rad_s2,
+                            "authority_y_rad_s2": models[1].authority_rad_s2})
     return out
 
 

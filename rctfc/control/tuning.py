@@ -131,12 +131,11 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
         g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b * rho_min)
         out["g_p"] = (g, g, cfg.g_p[2])
     if r1 and not r2 and cfg.rct_enabled and cfg.stages == "all" and cfg.gain_reading == "swapped":  # R5
-        name = "pos_kd"  # the position-error gain in the swapped reading
-        if getattr(cfg, name) == getattr(d, name):
+        if cfg.pos_kd == d.pos_kd:  # pos_kd: the position-error gain in the swapped reading
             k = _r5_gain(kp_pos[0], kd_pos[0], out.get("vel_err_filter_rad_s", cfg.vel_err_filter_rad_s),
                          out.get("cmd_filter_rad_s", cfg.cmd_filter_rad_s), kp_att[0], kd_att[0])
             if k < kp_pos[0]:
-                out[name] = (k, k, getattr(cfg, name)[2])
+                out["pos_kd"] = (k, k, cfg.pos_kd[2])
     if kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2:  # R3
         if cfg.rate_err_filter_rad_s == d.rate_err_filter_rad_s:
             out["rate_err_filter_rad_s"] = W_RATE_RAD_S

@@ -201,17 +201,18 @@ class Bound:
 def bound(models: tuple[AxisModel, AxisModel], cap: float, lams: np.ndarray | None = None) -> Bound:
     """The least horizontal RMS with the two axes' saturated shares summing to at most cap."""
     lams = np.logspace(-7, 1, 161) if lams is None else lams
-    curves = [[lqg_point(m, float(lam)) for lam in lams] for m in models]
+    curves = []  # per axis: (rms p, rms u, saturated share) for each penalty
+    for m in models:
+        points = (lqg_point(m, float(lam)) for lam in lams)
+        curves.append([(p, u, saturated_share(m.authority_rad_s2, u)) for p, u in points])
     best: Bound | None = None
-    for px, ux in curves[0]:
-        sx = saturated_share(models[0].authority_rad_s2, ux)
+    for px, ux, sx in curves[0]:
         if sx > cap:
             continue
-        for py, uy in curves[1]:
-            share = sx + saturated_share(models[1].authority_rad_s2, uy)
+        for py, uy, sy in curves[1]:
             r = math.hypot(px, py)
-            if share <= cap and (best is None or r < best.rms_3d_m):
-                best = Bound(r, px, py, ux, uy, share)
+            if sx + sy <= cap and (best is None or r < best.rms_3d_m):
+                best = Bound(r, px, py, ux, uy, sx + sy)
     if best is None:
         raise ValueError(f"no penalty keeps the saturated share within {cap}")
     return best
