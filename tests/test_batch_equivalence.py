@@ -1,5 +1,6 @@
 """The batched closed loop against the scalar in-process loop: every vehicle's trajectory within 1e-9 m
-over 10 s, for each controller, with saturation, motor lag, gusts, ground contact and crashes."""
+over 10 s (1e-7 m with the horizontal LQG's matrix products), for each controller, with saturation, motor
+lag, gusts, ground contact and crashes."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import pytest
 from rctfc.batch import CRASH_REASONS, make_batch_controller, rig_from_scenarios, run_batch
 from rctfc.closed_loop import run_closed_loop
 from rctfc.control import make_controller
-from rctfc.control.tuning import stated_sensor_options
+from rctfc.control.tuning import stated_options, stated_sensor_options
 from rctfc.study.common import PAPER_MISSION, Float32Link, load_trajectory
 from rctfc.study.montecarlo import draw, perturbed_scenario
 from sim.disturbance import SignalConfig
@@ -130,6 +131,26 @@ def test_batch_matches_scalar_ground_start_hold() -> None:
         lift.append(int(np.argmax(-ref.pos[:, 2] > 1e-12)))
         assert bool(batch_.crash_code[i]) == bool(ref.crashed)  # (the estimators flip one over: gusty)
     assert min(lift) > 100 and len(set(lift)) == 3  # each stood a while and lifted off at its own cycle
+
+
+def test_batch_matches_scalar_horizontal_lqg() -> None:
+    """xy_law=lqg, told gusty's stated sensor, gust and motor specs: the horizontal LQG per vehicle, started
+    at each vehicle's own release from the ground, with its saturation blend (horizontal_lqg.py L2)."""
+    traj = load_trajectory(Path(__file__).resolve().parents[1] / "mission" / "gusty_sine.yaml")
+    base = load_scenario("gusty")
+    scs = [base, replace(base, true=base.true.scaled(mass_kg=1.25)),
+           replace(base, true=base.true.scaled(k_fw_n_s2=1.3))]
+    options = {**stated_options(base.sensors, base.disturbance, base.motor_tau_s), "xy_law": "lqg",
+               "stability_uncertainty": 0.2}
+    lift, saturated = [], 0
+    tol_m = 1e-7  # the estimator's matrix products round differently for (n,) and (N, n) (BLAS kernels)
+    for i, ref, _batch, diff, _k in _fly_both(scs, [21, 22, 23], "rct", options, traj):
+        assert diff < tol_m, f"vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
+        assert not ref.crashed
+        lift.append(int(np.argmax(-ref.pos[:, 2] > 1e-12)))
+        saturated += int(np.count_nonzero(ref.saturated))
+    assert len(set(lift)) == 3  # each released at its own cycle
+    assert saturated > 0  # the mixer clipped, so the blend (L2) moved
 
 
 def test_batch_ground_hold_matches_the_scalar_one() -> None:

@@ -77,6 +77,20 @@ def test_check_rejects_bad_specs_with_one_line(tmp_path: Path, capsys, bad: str,
     assert not out.exists()  # nothing created before the input is valid
 
 
+def test_check_tells_the_controller_the_scenarios_data_sheets(tmp_path: Path, capsys) -> None:
+    """The spec's controllers are checked as the runs build them: told the base scenario's sensor, gust
+    and motor specs (gusty states gusts, so xy_law=lqg is checked, and refused at the default +-40 %)."""
+    gusty = SPEC.replace("scenario: paper", "scenario: gusty").replace("control_rate_hz: [1000, 500]",
+                                                                        "control_rate_hz: [1000]")
+    lqg = "{label: pid, controller: rct, options: {xy_law: lqg, stability_uncertainty: 0.2}}"
+    assert main(["sweep", "check", str(_spec(tmp_path, gusty.replace("{label: pid, controller: pid}", lqg)))]) == 0
+    capsys.readouterr()
+    p = _spec(tmp_path, gusty.replace("{label: pid, controller: pid}", "{label: pid, controller: rct, "
+                                                                      "options: {xy_law: lqg}}"))
+    assert main(["sweep", "check", str(p)]) == 2
+    assert "from stability_uncertainty 0.4" in capsys.readouterr().err
+
+
 def test_duration_before_the_metrics_window_is_refused(tmp_path: Path, capsys) -> None:
     p = _spec(tmp_path)
     assert main(["sweep", "check", str(p), "--duration", "0.4"]) == 2

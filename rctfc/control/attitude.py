@@ -47,6 +47,11 @@ class AttitudeControl:
         self.set_rate_estimator(0.0)
         self.reset()
 
+    @property
+    def input_gains(self) -> Vec3:
+        """A_tau^N per axis (rad/s^2 of angular acceleration per unit of u2, u3, u4; nominal)."""
+        return self._a
+
     # ------------------------------------------------------------------------------------ setters
     def set_gains(self, k_p: Vec3, k_d: Vec3) -> None:
         """K_tau^p on e_q (1/s^2) and K_tau^d on e_w (1/s), per axis roll, pitch, yaw."""

@@ -22,9 +22,13 @@ import warnings
 from dataclasses import replace
 from typing import Any
 
+import numpy as np
+
 from rctfc.control.attitude import AttitudeControl
 from rctfc.control.desired_attitude import DesiredAttitude, DesiredRate
 from rctfc.control.ground_hold import GroundHold
+from rctfc.control.horizontal_lqg import HorizontalLQG, body_from_tilt_acc, measurements, nominal_models, tilt_acc
+from rctfc.control.lqg_model import unstable_gains
 from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
 from rctfc.control.rct_config import RCTConfig
@@ -61,6 +65,7 @@ class RCTController:
         pkp, pkd = cfg.position_gains()
         akp, akd = cfg.attitude_gains()
         self.stability_issues = self._check_stability(cfg, rate)
+        self.lqg_issues: list[str] = []  # xy_law=lqg: the (axis, rho) pairs its check found unstable
         self.position = PositionControl(
             nominal, rate, pkp, pkd, cfg.g_p, form=cfg.rct_form, hold=cfg.rct_hold,
             rct_enabled=cfg.rct_enabled, gravity_ff=cfg.gravity_ff, acc_ff=cfg.acc_ff, r33_floor=cfg.r33_floor,
@@ -91,6 +96,16 @@ class RCTController:
         self.attitude.set_rate_estimator(cfg.rate_err_estimator_rad_s)
         self.attitude.set_rate_filter(cfg.rate_err_filter_rad_s)
         self.attitude.set_input_model(delay, (cfg.model_motor_tau_s, _lag_s(cfg.rate_err_filter_rad_s)))
+        self.lqg: HorizontalLQG | None = None  # xy_law=lqg: x/y and roll/pitch together (horizontal_lqg.py)
+        if cfg.xy_law == "lqg":
+            self.lqg = HorizontalLQG(nominal_models(
+                nominal, rate, pos_std_m=cfg.sensor_pos_std_m, vel_std_m_s=cfg.sensor_vel_std_m_s,
+                att_std_rad=cfg.sensor_att_std_rad, rate_std_rad_s=cfg.sensor_rate_std_rad_s,
+                force_std_n=cfg.wind_force_std_n, force_corr_s=cfg.wind_force_corr_s,
+                torque_std_n_m=cfg.wind_torque_std_n_m, torque_corr_s=cfg.wind_torque_corr_s,
+                motor_tau_s=cfg.vehicle_motor_tau_s), cfg.lqg_penalty)
+            self.lqg_issues = self._check_lqg(cfg, self.lqg)
+            self._lqg_geom: tuple = ()
 
     @staticmethod
     def _check_stability(cfg: RCTConfig, rate: float) -> list[ChannelIssue]:
@@ -98,9 +113,10 @@ class RCTController:
         given, else input_gain_range(channel, cfg.stability_uncertainty); delay from both delay options."""
         pkp, pkd = cfg.position_gains()
         akp, akd = cfg.attitude_gains()
-        chans = [(f"g_p[{a}]", cfg.g_p[i], pkp[i], pkd[i]) for i, a in enumerate("xyz")]
+        axes = "z" if cfg.xy_law == "lqg" else "xyz"  # the LQG replaces the x/y and roll/pitch channels
+        chans = [(f"g_p[{a}]", cfg.g_p[i], pkp[i], pkd[i]) for i, a in enumerate("xyz") if a in axes]
         if cfg.stages == "all":  # with 'position' the autopilot's attitude loop replaces eqs 28-31
-            chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz")]
+            chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz") if a in axes]
         delay = cfg.stability_delay_steps + round(cfg.stability_delay_s * rate)
         fixed = cfg.stability_rho != (0.0, 0.0)
         issues: list[ChannelIssue] = []
@@ -121,6 +137,37 @@ class RCTController:
                 raise InputError(msg)
             warnings.warn(msg, RuntimeWarning, stacklevel=3)
         return issues
+
+    @staticmethod
+    def _check_lqg(cfg: RCTConfig, lqg: HorizontalLQG) -> list[str]:
+        """xy_law=lqg: the horizontal loop (nominal estimator, true plant driven by rho x the command) with
+        its law and its saturation fallback (horizontal_lqg.py L2) stable over the roll/pitch input-gain
+        range the cascade's g_tau channels are checked for. Continuous time, without transport delay (the
+        LQG's model has none)."""
+        fixed = cfg.stability_rho != (0.0, 0.0)
+        lo, hi = cfg.stability_rho if fixed else input_gain_range("g_tau[x]", cfg.stability_uncertainty)
+        rhos = np.geomspace(lo, hi, 25)
+        bad, unstable = [], set()
+        for axis, m, lam, k_lo in zip("xy", lqg.models, lqg.penalties, lqg.fallback_k, strict=True):
+            worst = sorted(set(unstable_gains(m, lam, rhos)) | set(unstable_gains(m, lam, rhos, k_lo[None, :])))
+            bad += [f"{axis} at {rho:.2f}" for rho in worst]
+            unstable |= set(worst)
+        if bad:
+            source = (f"stability_rho {lo:g}, {hi:g}" if fixed
+                      else f"stability_uncertainty {cfg.stability_uncertainty:g}")
+            stable = [float(r) for r in rhos if float(r) not in unstable]
+            if stable and max(unstable) < min(stable):  # only the low gains: the range is too wide
+                advice = (f"it takes gains from {min(stable):.2f} up: state "
+                          + ("a higher lower bound" if fixed else "a smaller stability_uncertainty, e.g. 0.2"))
+            else:
+                advice = "check the stated sensor, wind and motor specs and lqg_penalty"
+            msg = (f"rct: xy_law=lqg: the horizontal LQG loop is unstable over the true/nominal roll/pitch gain "
+                   f"{lo:.3g}..{hi:.3g} (from {source}): axis " + ", ".join(bad[:4])
+                   + (", ..." if len(bad) > 4 else "") + f" ({advice}; on_unstable=warn flies anyway)")
+            if cfg.on_unstable == "error":
+                raise InputError(msg)
+            warnings.warn(msg, RuntimeWarning, stacklevel=3)
+        return bad
 
     # ---------------------------------------------------------------------------------- setters
     def set_rct_enabled(self, enabled: bool) -> None:
@@ -154,6 +201,8 @@ class RCTController:
         self.attitude.reset()
         self.mixer.reset()
         self.soft_start.reset()
+        if self.lqg is not None:
+            self.lqg.reset()
 
     def estimates(self) -> dict[str, float]:
         """What the controller has learned (run.json `controller_estimates`): the specific-thrust ratio rho
@@ -165,6 +214,7 @@ class RCTController:
 
     # ----------------------------------------------------------------------------------- update
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
+        raw = state
         state = self.att_filter.update(state)
         q = state.quat
         if self.ground.update(state.pos_ned_m[2]) != self._held:  # (G1, G2)
@@ -185,11 +235,21 @@ class RCTController:
             ss.update()
             att.set_gains(*ss.scale_gains(*self._att_gains))
         u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
+        lqg = self.lqg if self.lqg is not None and not self._held else None
+        if lqg is not None:
+            u2, u3 = self._lqg_torques(lqg, raw, ref)
         mix = self.mixer
         c = mix.update(u1, u2, u3, u4)
         ua = mix.applied
         pos.set_applied(ua[0], des.up1, des.up2)
         att.set_applied(ua[1], ua[2], ua[3])
+        if lqg is not None:
+            m, ff_x, ff_y = self._lqg_geom
+            a = att.input_gains
+            acc_x, acc_y = tilt_acc(m, a[0] * ua[1], a[1] * ua[2])  # (L3) what the clipped rotors give
+            lqg.set_applied(acc_x - ff_x, acc_y - ff_y, mix.saturated)
+        elif self.lqg is not None:  # held on the ground: the LQG starts afresh at the release
+            self.lqg.reset()
         eq, va, vp = att.e_q, att.v, pos.v
         extra = {
             "e_q_x": eq[0], "e_q_y": eq[1], "e_q_z": eq[2],
@@ -199,6 +259,18 @@ class RCTController:
             "sat_count": float(mix.saturation_count),
         }
         return ControlOutput(c, mix.saturated, f_t, q_r, extra)
+
+    def _lqg_torques(self, lqg: HorizontalLQG, raw: VehicleState, ref: RefSample) -> tuple[float, float]:
+        """(u2, u3) from the horizontal LQG on the unfiltered state (its Kalman filter does the filtering);
+        the reference's snap / g fed forward."""
+        g = self.nominal.g_m_s2
+        y_x, y_y, m = measurements(raw.quat, raw.omega_frd_rad_s, raw.pos_ned_m, raw.vel_ned_m_s, ref, g)
+        u_x, u_y = lqg.update(y_x, y_y)
+        ff_x, ff_y = ref.snap[0] / g, ref.snap[1] / g
+        self._lqg_geom = (m, ff_x, ff_y)
+        wx_dot, wy_dot = body_from_tilt_acc(m, float(u_x) + ff_x, float(u_y) + ff_y)
+        a = self.attitude.input_gains
+        return wx_dot * (1.0 / a[0]), wy_dot * (1.0 / a[1])  # as eq (29) scales: by the inverse
 
 
 def _lag_s(w_rad_s: float) -> float:

@@ -25,6 +25,7 @@ ON_UNSTABLE = ("error", "warn")
 TUNINGS = ("auto", "fixed")
 MIXER_MODES = ("clip", "prioritized")
 STAGES = ("all", "position")
+XY_LAWS = ("cascade", "lqg")
 PRESETS: dict[str, dict[str, Any]] = {
     # the defaults: accurate and quiet under real sensing (docs/rct_controller.md, issue 12)
     "default": {},
@@ -170,6 +171,28 @@ class RCTConfig:
         0.0, "stated bandwidth (rad/s) of the estimator that derives the velocity from the position "
         "(0 = velocity measured), for tuning=auto")
     sensor_rate_std_rad_s: float = _f(0.0, "stated white gyro noise per sample (rad/s), for tuning=auto")
+    sensor_att_std_rad: float = _f(0.0, "stated white attitude noise per sample (rad), for xy_law=lqg")
+    wind_force_std_n: float = _f(
+        0.0, "stated horizontal gust force std (N, per axis; an Ornstein-Uhlenbeck gust as sim.disturbance's "
+        "'gust'), for xy_law=lqg; 0 = not stated")
+    wind_force_corr_s: float = _f(1.0, "stated correlation time of the horizontal gust force (s)")
+    wind_torque_std_n_m: float = _f(0.0, "stated roll/pitch gust torque std (N m, per axis), for xy_law=lqg")
+    wind_torque_corr_s: float = _f(1.0, "stated correlation time of the gust torque (s)")
+    vehicle_motor_tau_s: float = _f(
+        0.0, "stated rotor speed lag (s, the motors' first-order time constant: a data-sheet value), for "
+        "xy_law=lqg (the cascade's RCT input model uses model_motor_tau_s)")
+    xy_law: str = _f(
+        "cascade",
+        "the x/y position and roll/pitch law: 'cascade' (eqs 12-16 -> q^r -> eqs 28-31, the paper's) or "
+        "'lqg' (per axis a Kalman filter and an LQR designed together from the nominal vehicle and the stated "
+        "sensor, gust and motor specs: rctfc/control/horizontal_lqg.py; its loop takes a true/nominal "
+        "roll/pitch gain from about 0.47 to 33, so the stability check refuses it at the default "
+        "stability_uncertainty 0.4 (0.26..3.27): state <= 0.2)",
+        XY_LAWS,
+    )
+    lqg_penalty: float = _f(
+        0.0, "xy_law=lqg: the LQR's penalty lambda on E[u^2] (m^2 s^4 / rad^2; 0 = the least whose command "
+        "saturates <= 0.5 % of the cycles per axis on the nominal vehicle, horizontal_lqg.py L1)")
     tilt_max_deg: float = _f(35.0, "limit on the desired tilt from u_p1, u_p2 (deg); not in the paper")
     r33_floor: float = _f(0.5, "floor on (1-2q1^2-2q2^2) in eq 13 (cos of 60 deg); not in the paper")
     on_unstable: str = _f(
@@ -241,7 +264,8 @@ class RCTConfig:
                      "vel_err_estimator_rad_s", "rate_err_estimator_rad_s", "thrust_estimator_rad_s",
                      "model_delay_s", "model_motor_tau_s", "att_soft_start_s", "att_soft_start_ramp_s",
                      "sensor_pos_std_m", "sensor_vel_std_m_s",
-                     "sensor_vel_estimator_rad_s", "sensor_rate_std_rad_s"):
+                     "sensor_vel_estimator_rad_s", "sensor_rate_std_rad_s", "sensor_att_std_rad",
+                     "wind_force_std_n", "wind_torque_std_n_m", "lqg_penalty", "vehicle_motor_tau_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= 1e4):
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 <= x <= 10000)")
@@ -250,6 +274,22 @@ class RCTConfig:
                              "(allowed: 0 < x <= 1; 1 = off)")
         if not (math.isfinite(self.ref_rate_tau_s) and self.ref_rate_tau_s > 0.0):
             raise InputError(f"rct: option ref_rate_tau_s = {self.ref_rate_tau_s!r} invalid (allowed: > 0 s)")
+        for name in ("wind_force_corr_s", "wind_torque_corr_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0.01 <= v <= 1e4):
+                raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0.01 <= x <= 10000 s)")
+        if self.xy_law == "lqg" and self.stages != "all":
+            raise InputError("rct: option xy_law = 'lqg' needs stages = 'all' (it commands the roll and pitch "
+                             "torques; with 'position' the autopilot closes the attitude loop)")
+        if self.xy_law == "lqg" and not self.wind_force_std_n > 0.0:
+            raise InputError("rct: option xy_law = 'lqg' needs the stated gust statistics (wind_force_std_n > 0, "
+                             "wind_force_corr_s): without them its penalty search has nothing to weigh")
+        if self.xy_law == "lqg" and not self.rct_enabled:
+            raise InputError("rct: option xy_law = 'lqg' with rct_enabled = false: the RCT-off comparison is the "
+                             "cascade's (allowed: xy_law = 'cascade')")
+        if self.xy_law == "lqg" and self.sensor_vel_estimator_rad_s > 0.0:
+            raise InputError("rct: option xy_law = 'lqg' needs a measured velocity (sensor_vel_estimator_rad_s "
+                             "= 0): its Kalman filter takes the velocity noise as white")
         if not 0.0 < self.tilt_max_deg < 90.0:
             raise InputError(f"rct: option tilt_max_deg = {self.tilt_max_deg!r} invalid (allowed: 0 < x < 90)")
         if not 0.0 < self.r33_floor <= 1.0:

@@ -40,7 +40,9 @@ paper_mocap keep the defaults; paper_noisy gets R1-R3 with R4's g_p budget; gust
 noise) R1 with the estimate off, and R5 (x/y k_p 4 -> 2.253). PM_MIN_DEG was chosen on gusty's gust and
 noise seeds 0-19 (in-process): k_p 4 loses 5 of 20, 3.06 (24.5 deg) 2, and 1.5-2.5 (31-27 deg) none;
 over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
-An option the caller set to other than its default value is left as set.
+An option the caller set to other than its default value is left as set. The stated gust statistics
+and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5; only the opt-in
+xy_law=lqg (horizontal_lqg.py) is designed from them.
 """
 
 from __future__ import annotations
@@ -160,6 +162,28 @@ def _r5_gain(k_p: float, k_d: float, w_vel_rad_s: float, w_cmd_rad_s: float, k_a
     return math.floor(lo * 1000.0) / 1000.0  # rounded down: the margin stays >= PM_MIN_DEG
 
 
+def stated_disturbance_options(disturbance: Any) -> dict[str, float]:
+    """RCTConfig's wind_* options from a scenario's disturbance block (sim.disturbance): the horizontal
+    gust statistics a user would state (the larger of the x and y force gusts, of the roll and pitch
+    torque gusts); nothing for other disturbance types (not statistics a controller could be told)."""
+    out: dict[str, float] = {}
+    for key, axes in (("force", disturbance.force[:2]), ("torque", disturbance.torque[:2])):
+        gusts = [a for a in axes if a.type == "gust" and a.std > 0.0]
+        if gusts:
+            big = max(gusts, key=lambda a: a.std)
+            name = "wind_force" if key == "force" else "wind_torque"
+            out[f"{name}_{'std_n' if key == 'force' else 'std_n_m'}"] = float(big.std)
+            out[f"{name}_corr_s"] = float(big.corr_time_s)
+    return out
+
+
+def stated_options(sensors: Any, disturbance: Any, motor_tau_s: float = 0.0) -> dict[str, float]:
+    """What the controller is told (the data sheets): stated_sensor_options, stated_disturbance_options
+    and the motors' lag (vehicle_motor_tau_s)."""
+    return {**stated_sensor_options(sensors), **stated_disturbance_options(disturbance),
+            "vehicle_motor_tau_s": float(motor_tau_s)}
+
+
 def stated_sensor_options(sensors: Any) -> dict[str, float]:
     """RCTConfig's sensor_* options from a scenario's sensor block (sim.sensors.SensorNoiseConfig): what the
     controller is told about its sensors (the data sheet), never the plant."""
@@ -169,4 +193,5 @@ def stated_sensor_options(sensors: Any) -> dict[str, float]:
         "sensor_vel_std_m_s": 0.0 if estimated else float(sensors.vel_std_m_s),
         "sensor_vel_estimator_rad_s": float(sensors.estimator_bandwidth_rad_s) if estimated else 0.0,
         "sensor_rate_std_rad_s": float(sensors.rate_std_rad_s),
+        "sensor_att_std_rad": float(sensors.att_std_rad),
     }

@@ -144,10 +144,11 @@ def build(args: argparse.Namespace):
     if args.no_rct and args.controller != "rct":
         raise InputError(f"--no-rct: only applies to --controller rct, not {args.controller}")
     if args.controller == "rct":
-        from rctfc.control.tuning import stated_sensor_options
+        from rctfc.control.tuning import stated_options
 
         options.setdefault("stages", rct_stages(args.output))
-        for k, v in stated_sensor_options(scenario.sensors).items():  # the data sheet, for tuning=auto
+        stated = stated_options(scenario.sensors, scenario.disturbance, scenario.motor_tau_s)  # the data sheets
+        for k, v in stated.items():
             options.setdefault(k, v)
     if args.hover_throttle is not None and not 0.0 < args.hover_throttle < 1.0:
         raise InputError(f"--hover-throttle: must be in (0, 1), got {args.hover_throttle:g}")

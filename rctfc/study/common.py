@@ -82,9 +82,10 @@ def fly(
 
     rate = int(rate_hz or scenario.control_rate_hz)
     if name == "rct":  # the sensors' data sheet, for tuning=auto; explicit options win
-        from rctfc.control.tuning import stated_sensor_options
+        from rctfc.control.tuning import stated_options
 
-        options = {**stated_sensor_options(scenario.sensors), **options}
+        options = {**stated_options(scenario.sensors, scenario.disturbance, scenario.motor_tau_s),
+                   **options}
     out: dict[str, Any] = {"failed": False, "status": "ok", "reason": None, "warning": None}
     start = time.perf_counter()
     try:

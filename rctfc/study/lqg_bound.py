@@ -30,7 +30,9 @@ bound is the least sqrt(rms_x^2 + rms_y^2) over the two axes' lambdas with the s
 of which only makes the real problem harder: the z axis, the mission's own tilt, the thrust the z loop
 moves, yaw, the plant's uncertainty (the real controller knows only the nominal vehicle), the take-off.
 A nonlinear controller that keeps u bounded is not bounded by this (its u is not Gaussian). A bound
-below a target says the target is not excluded, not that any given structure reaches it.
+below a target says the target is not excluded, not that any given structure reaches it. The model and
+the LQG design live in rctfc/control/lqg_model.py: the controller's xy_law=lqg flies the same design
+from the nominal vehicle and the stated specs.
 """
 
 from __future__ import annotations
@@ -41,29 +43,22 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from rctfc.control.lqg_model import (  # noqa: F401  (the model's names, as the study's API)
+    N_STATES,
+    SMOOTH_PER_GRID,
+    AxisModel,
+    care,
+    lqg_gains,
+    lqg_point,
+    lyapunov,
+    pair_torque_room_n_m,
+    plant,
+    saturated_share,
+)
+
 if TYPE_CHECKING:
     from sim.scenario import Scenario
 
-SMOOTH_PER_GRID = 3.0  # w_s * grid_s of the gust model (see the module docstring)
-
-
-@dataclass(frozen=True)
-class AxisModel:
-    """One horizontal axis about hover. SI: m, s, rad; gust_std_m_s2 = the force gust's std / mass."""
-
-    g_m_s2: float
-    gust_std_m_s2: float
-    gust_corr_s: float
-    smooth_rad_s: float
-    torque_std_rad_s2: float
-    torque_corr_s: float
-    pos_std_m: float
-    vel_std_m_s: float
-    att_std_rad: float
-    rate_std_rad_s: float
-    rate_hz: float
-    authority_rad_s2: float
-    motor_tau_s: float = 0.0
 
 
 def axis_models(sc: Scenario, smooth_rad_s: float | None = None) -> tuple[AxisModel, AxisModel]:
@@ -84,9 +79,7 @@ def axis_models(sc: Scenario, smooth_rad_s: float | None = None) -> tuple[AxisMo
         raise ValueError(f"lqg bound: scenario {sc.name!r} has {', '.join(unsupported)} (allowed: gust or no "
                          "disturbances, white noise on measured position, velocity, attitude and rates)")
     p = sc.true
-    f_hover = p.mass_kg * p.g_m_s2 / 4.0
-    room_f = min(f_hover - p.k_fw_n_s2 * p.w_min_rad_s**2, p.k_fw_n_s2 * p.w_max_rad_s**2 - f_hover)
-    room = 2.0 * p.arm_length_m * max(room_f, 0.0)  # N m, one rotor pair
+    room = pair_torque_room_n_m(p)
     out = []
     for force, torque, inertia in ((sc.disturbance.force[0], sc.disturbance.torque[1], p.jy_kg_m2),
                                    (sc.disturbance.force[1], sc.disturbance.torque[0], p.jx_kg_m2)):
@@ -100,92 +93,6 @@ def axis_models(sc: Scenario, smooth_rad_s: float | None = None) -> tuple[AxisMo
             s.pos_std_m, s.vel_std_m_s, s.att_std_rad, s.rate_std_rad_s, float(sc.control_rate_hz),
             room / inertia, sc.motor_tau_s))
     return out[0], out[1]
-
-
-def care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Stabilising solution X of A^T X + X A - X B R^-1 B^T X + Q = 0, by the matrix sign function of the
-    Hamiltonian (robust to the repeated eigenvalues of the gust model's uncontrollable states)."""
-    n = a.shape[0]
-    z = np.block([[a, -b @ np.linalg.solve(r, b.T)], [-q, -a.T]])
-    for _ in range(100):
-        c = math.exp(np.linalg.slogdet(z)[1] / (2 * n))  # determinant scaling
-        z_next = 0.5 * (z / c + c * np.linalg.inv(z))
-        done = np.linalg.norm(z_next - z, 1) < 1e-12 * np.linalg.norm(z_next, 1)
-        z = z_next
-        if done:
-            break
-    else:
-        raise ValueError("care: the sign iteration did not converge (eigenvalues near the imaginary axis)")
-    w11, w12, w21, w22 = z[:n, :n], z[:n, n:], z[n:, :n], z[n:, n:]
-    x = np.linalg.lstsq(np.vstack([w12, w22 + np.eye(n)]), -np.vstack([w11 + np.eye(n), w21]), rcond=None)[0]
-    return 0.5 * (x + x.T)
-
-
-def lyapunov(a: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """S with A S + S A^T + W = 0 (A stable)."""
-    n = a.shape[0]
-    m = np.kron(np.eye(n), a) + np.kron(a, np.eye(n))
-    s = np.linalg.solve(m, -w.reshape(-1)).reshape(n, n)
-    return 0.5 * (s + s.T)
-
-
-N_STATES = 8  # p, v, th, w, a, d_ou, d_1, d
-P, V, TH, W, A, D_OU, D_1, D = range(N_STATES)
-
-
-def plant(m: AxisModel) -> tuple[np.ndarray, ...]:
-    """(A, B, G, W, C, V): states P..D above; process noise G (W) on d_ou and w; C, V the measurements p, v,
-    th, w and their densities (per-sample std^2 x T)."""
-    ws = m.smooth_rad_s
-    a = np.zeros((N_STATES, N_STATES))
-    a[P, V] = 1.0
-    a[V, TH], a[V, D] = m.g_m_s2, 1.0
-    a[TH, W] = 1.0
-    a[W, A] = 1.0
-    a[D_OU, D_OU] = -1.0 / m.gust_corr_s
-    a[D_1, D_OU], a[D_1, D_1] = ws, -ws
-    a[D, D_1], a[D, D] = ws, -ws
-    b = np.zeros((N_STATES, 1))
-    tau = max(m.motor_tau_s, 1e-4)  # no lag: a follows u within 0.1 ms (the control period is >= 1 ms)
-    a[A, A], b[A, 0] = -1.0 / tau, 1.0 / tau
-    g = np.zeros((N_STATES, 2))
-    g[D_OU, 0] = g[W, 1] = 1.0
-    w = np.diag([2.0 * m.gust_std_m_s2**2 / m.gust_corr_s, 2.0 * m.torque_std_rad_s2**2 * m.torque_corr_s])
-    c = np.eye(N_STATES)[:4]
-    t = 1.0 / m.rate_hz
-    floor = 1e-12  # keeps the noise densities invertible with exact sensing
-    v = np.diag([max(x * x * t, floor) for x in (m.pos_std_m, m.vel_std_m_s, m.att_std_rad, m.rate_std_rad_s)])
-    return a, b, g, w, c, v
-
-
-def lqg_gains(m: AxisModel, lam: float) -> tuple[np.ndarray, np.ndarray]:
-    """(K, L): the state feedback u = -K x_hat minimising E[p^2] + lam E[u^2], and the Kalman gain."""
-    a, b, g, w, c, v = plant(m)
-    excite = np.zeros(N_STATES)
-    excite[[P, V, TH, W, A, D_1, D]] = 1e-12  # every state driven a little: the filter's CARE stays regular
-    p = care(a.T, c.T, g @ w @ g.T + np.diag(excite), v)
-    q = np.zeros((N_STATES, N_STATES))
-    q[P, P] = 1.0
-    k = b.T @ care(a, b, q, np.array([[lam]])) / lam
-    return k, p @ c.T @ np.linalg.inv(v)
-
-
-def lqg_point(m: AxisModel, lam: float) -> tuple[float, float]:
-    """(RMS p in m, RMS u in rad/s^2) of the closed loop of the LQG controller with penalty lam."""
-    a, b, g, w, c, v = plant(m)
-    k, gain_l = lqg_gains(m, lam)
-    n = N_STATES
-    acl = np.block([[a, -b @ k], [gain_l @ c, a - b @ k - gain_l @ c]])
-    bw = np.block([[g, np.zeros((n, 4))], [np.zeros((n, 2)), gain_l]])
-    wn = np.block([[w, np.zeros((2, 4))], [np.zeros((4, 2)), v]])
-    s = lyapunov(acl, bw @ wn @ bw.T)
-    ku = np.hstack([np.zeros((1, n)), -k])
-    return math.sqrt(s[0, 0]), math.sqrt(float((ku @ s @ ku.T)[0, 0]))
-
-
-def saturated_share(authority: float, rms_u: float) -> float:
-    """Share of cycles a Gaussian u of this RMS spends beyond +-authority."""
-    return math.erfc(authority / (math.sqrt(2.0) * rms_u)) if rms_u > 0.0 else 0.0
 
 
 @dataclass(frozen=True)

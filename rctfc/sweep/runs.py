@@ -168,7 +168,7 @@ def run_chunk(task: tuple[SweepSpec, int, int, int]) -> tuple[tuple[int, int, in
     import warnings
 
     from rctfc.batch import CRASH_REASONS, make_batch_controller, rig_from_scenarios, run_batch
-    from rctfc.control.tuning import stated_sensor_options
+    from rctfc.control.tuning import stated_disturbance_options, stated_sensor_options
 
     spec, c, a, b = task
     cell = cells(spec)[c]
@@ -182,7 +182,9 @@ def run_chunk(task: tuple[SweepSpec, int, int, int]) -> tuple[tuple[int, int, in
             warnings.simplefilter("ignore")
             options = controller_options(entry, scs[0].nominal, rate)
             if entry.controller == "rct":  # the sensors' data sheet, for tuning=auto, as fly and rctfc fly
-                options = {**stated_sensor_options(stated_sensors(spec, scs)), **options}
+                dist, motor = stated_wind_and_motor(spec, scs)
+                options = {**stated_sensor_options(stated_sensors(spec, scs)), **stated_disturbance_options(dist),
+                           "vehicle_motor_tau_s": motor, **options}
             ctrl = make_batch_controller(entry.controller, scs[0].nominal, rate, len(scs), **options)
     except InputError as e:
         for row in rows:
@@ -224,6 +226,18 @@ def stated_sensors(spec: SweepSpec, scs: list[Any]) -> Any:
     one (fixed or grid noise_scale), else (noise_scale random per run) the base scenario's."""
     first = scs[0].sensors
     return first if all(sc.sensors == first for sc in scs) else base_scenario(spec.scenario).sensors
+
+
+def stated_wind_and_motor(spec: SweepSpec, scs: list[Any]) -> tuple[Any, float]:
+    """The disturbance block and motor lag (s) the chunk's controller is told, as stated_sensors: its runs'
+    own when they share them (what `rctfc fly` of one run states), else the base scenario's."""
+    first, base = scs[0], None
+    same_d = all(sc.disturbance == first.disturbance for sc in scs)
+    same_m = all(sc.motor_tau_s == first.motor_tau_s for sc in scs)
+    if not (same_d and same_m):
+        base = base_scenario(spec.scenario)
+    return (first.disturbance if same_d else base.disturbance,
+            float(first.motor_tau_s if same_m else base.motor_tau_s))
 
 
 def controller_options(entry: Any, nominal: Any, rate_hz: int) -> dict[str, Any]:

@@ -245,6 +245,10 @@ def _controllers(r: _Reader, node: Node, sc: Any) -> tuple[ControllerEntry, ...]
                 r.fail(onode, f"{path}.options", "expected a mapping of controller options")
             options = yaml.safe_load(yaml.serialize(onode)) or {}
         check = dict(options)
+        if name == "rct":  # as the runs build it: told the base scenario's data sheets (runs.run_chunk)
+            from rctfc.control.tuning import stated_options
+
+            check = {**stated_options(sc.sensors, sc.disturbance, sc.motor_tau_s), **check}
         if name == "rct" and check.get("g_tau") == "recommended":  # resolved per rate (runs.controller_options)
             del check["g_tau"]
             check["on_unstable"] = "warn"
