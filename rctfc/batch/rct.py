@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from rctfc.control.desired_attitude import feedforward_rate
-from rctfc.control.horizontal_lqg import HorizontalLQG, body_from_tilt_acc, measurements, tilt_acc
+from rctfc.control.horizontal_lqg import HorizontalLQG
 from rctfc.control.rct import RCTController
 from rctfc.control.rct_filter import RCTFilter
 from rctfc.control.soft_start import SoftStart
@@ -245,7 +245,6 @@ class BatchRCT:
         self.lqg = None  # xy_law=lqg: the scalar's design over (N, n) estimates (horizontal_lqg.py)
         if scalar.lqg is not None:
             self.lqg = HorizontalLQG(scalar.lqg.models, scalar.lqg.penalty_option)  # the cached design
-            self.lqg_g = scalar.nominal.g_m_s2
         self.reset()
 
     def set_landed(self, landed: Arr | bool) -> None:
@@ -463,24 +462,8 @@ class BatchRCT:
         fz.set_applied(a[2] * u4 + f0[2])
 
     # ------------------------------------------------------------------------------------- update
-    def _lqg_torques(self, pos: tuple, vel: tuple, q: tuple, omega: tuple, ref: RefSample) -> tuple:
-        """RCTController._lqg_torques per vehicle (on the unfiltered state)."""
-        g = self.lqg_g
-        y_x, y_y, m = measurements(q, omega, pos, vel, ref, g)
-        u_x, u_y = self.lqg.update(y_x, y_y, self.lqg_fresh)
-        ff_x, ff_y = ref.snap[0] / g, ref.snap[1] / g
-        self._lqg_geom = (m, ff_x, ff_y)
-        wx_dot, wy_dot = body_from_tilt_acc(m, u_x + ff_x, u_y + ff_y)
-        return wx_dot * self.a_ia[0], wy_dot * self.a_ia[1]
-
-    def _lqg_applied(self, u2: Arr, u3: Arr, sat: Arr, held: Arr) -> None:
-        m, ff_x, ff_y = self._lqg_geom
-        acc_x, acc_y = tilt_acc(m, self.a_a[0] * u2, self.a_a[1] * u3)
-        self.lqg.set_applied(acc_x - ff_x, acc_y - ff_y, sat)
-        self.lqg_fresh = held
-
     def update(self, pos: tuple, vel: tuple, q: tuple, omega: tuple, ref: RefSample) -> tuple:
-        q_raw = q
+        q_raw = q  # the LQG reads the unfiltered attitude
         q = self.att_filter.update(q, omega)
         held, released = self._ground(pos[2])
         self._hold = (held, released) if np.any(held | released) else None
@@ -499,13 +482,14 @@ class BatchRCT:
             self.a_kp, self.a_kd = ss.scale_gains(*self.att_gains)
         u2, u3, u4 = self._attitude(q, omega, q_r, w_r, w_r_dot)
         if self.lqg is not None:  # held vehicles fly the attitude loop's torques (RCTController.update)
-            l2, l3 = self._lqg_torques(pos, vel, q_raw, omega, ref)
-            u2, u3 = np.where(held, u2, l2), np.where(held, u3, l3)
+            wx_dot, wy_dot = self.lqg.command(q_raw, omega, pos, vel, ref, self.lqg_fresh)
+            u2, u3 = np.where(held, u2, wx_dot * self.a_ia[0]), np.where(held, u3, wy_dot * self.a_ia[1])
         c, sat, applied = mix(u1, u2, u3, u4, self.w2_min, self.w2_max, self.inv_w2_max, self.prioritized)
         self._position_applied(q, applied[0], self.up1, self.up2)
         self._attitude_applied(applied[1], applied[2], applied[3])
         if self.lqg is not None:
-            self._lqg_applied(applied[1], applied[2], sat, held)
+            self.lqg.command_applied(self.a_a[0] * applied[1], self.a_a[1] * applied[2], sat)
+            self.lqg_fresh = held  # vehicles held this cycle start afresh at their release
         return c, sat, q_r
 
 

@@ -142,6 +142,23 @@ class HorizontalLQG:
         return tuple(-((1.0 - s) * (x @ law.k) + s * (x @ k_lo))
                      for x, law, k_lo in zip(self.x, self.laws, self.fallback_k, strict=True))
 
+    def command(self, q: tuple, omega: tuple, pos: tuple, vel: tuple, ref: Any,
+                fresh: np.ndarray | None = None) -> tuple:
+        """The body roll and pitch accelerations (w_x', w_y', rad/s^2) for the unfiltered state (floats, or
+        (N,) arrays per component) and the reference, its snap / g fed forward; fresh as update()."""
+        g = self.models[0].g_m_s2
+        y_x, y_y, m = measurements(q, omega, pos, vel, ref, g)
+        u_x, u_y = self.update(y_x, y_y, fresh)
+        ff_x, ff_y = ref.snap[0] / g, ref.snap[1] / g
+        self._geom = (m, ff_x, ff_y)
+        return body_from_tilt_acc(m, u_x + ff_x, u_y + ff_y)
+
+    def command_applied(self, wx_dot: Any, wy_dot: Any, saturated: np.ndarray | bool) -> None:
+        """(L3) The body accelerations the clipped rotors give, back in error coordinates for set_applied."""
+        m, ff_x, ff_y = self._geom
+        acc_x, acc_y = tilt_acc(m, wx_dot, wy_dot)
+        self.set_applied(acc_x - ff_x, acc_y - ff_y, saturated)
+
     def set_applied(self, u_x: np.ndarray | float, u_y: np.ndarray | float, saturated: np.ndarray | bool) -> None:
         """The commands the mixer let through (error coordinates) and whether it clipped (L2)."""
         self._u = (u_x, u_y)

@@ -27,7 +27,7 @@ import numpy as np
 from rctfc.control.attitude import AttitudeControl
 from rctfc.control.desired_attitude import DesiredAttitude, DesiredRate
 from rctfc.control.ground_hold import GroundHold
-from rctfc.control.horizontal_lqg import HorizontalLQG, body_from_tilt_acc, measurements, nominal_models, tilt_acc
+from rctfc.control.horizontal_lqg import HorizontalLQG, nominal_models
 from rctfc.control.lqg_model import unstable_gains
 from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
@@ -105,7 +105,6 @@ class RCTController:
                 torque_std_n_m=cfg.wind_torque_std_n_m, torque_corr_s=cfg.wind_torque_corr_s,
                 motor_tau_s=cfg.vehicle_motor_tau_s), cfg.lqg_penalty)
             self.lqg_issues = self._check_lqg(cfg, self.lqg)
-            self._lqg_geom: tuple = ()
 
     @staticmethod
     def _check_stability(cfg: RCTConfig, rate: float) -> list[ChannelIssue]:
@@ -236,18 +235,18 @@ class RCTController:
             att.set_gains(*ss.scale_gains(*self._att_gains))
         u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
         lqg = self.lqg if self.lqg is not None and not self._held else None
-        if lqg is not None:
-            u2, u3 = self._lqg_torques(lqg, raw, ref)
+        if lqg is not None:  # on the unfiltered state: its Kalman filter does the filtering
+            wx_dot, wy_dot = lqg.command(raw.quat, raw.omega_frd_rad_s, raw.pos_ned_m, raw.vel_ned_m_s, ref)
+            a = att.input_gains
+            u2, u3 = wx_dot * (1.0 / a[0]), wy_dot * (1.0 / a[1])  # as eq (29) scales: by the inverse
         mix = self.mixer
         c = mix.update(u1, u2, u3, u4)
         ua = mix.applied
         pos.set_applied(ua[0], des.up1, des.up2)
         att.set_applied(ua[1], ua[2], ua[3])
         if lqg is not None:
-            m, ff_x, ff_y = self._lqg_geom
             a = att.input_gains
-            acc_x, acc_y = tilt_acc(m, a[0] * ua[1], a[1] * ua[2])  # (L3) what the clipped rotors give
-            lqg.set_applied(acc_x - ff_x, acc_y - ff_y, mix.saturated)
+            lqg.command_applied(a[0] * ua[1], a[1] * ua[2], mix.saturated)  # (L3) what the clipped rotors give
         elif self.lqg is not None:  # held on the ground: the LQG starts afresh at the release
             self.lqg.reset()
         eq, va, vp = att.e_q, att.v, pos.v
@@ -259,18 +258,6 @@ class RCTController:
             "sat_count": float(mix.saturation_count),
         }
         return ControlOutput(c, mix.saturated, f_t, q_r, extra)
-
-    def _lqg_torques(self, lqg: HorizontalLQG, raw: VehicleState, ref: RefSample) -> tuple[float, float]:
-        """(u2, u3) from the horizontal LQG on the unfiltered state (its Kalman filter does the filtering);
-        the reference's snap / g fed forward."""
-        g = self.nominal.g_m_s2
-        y_x, y_y, m = measurements(raw.quat, raw.omega_frd_rad_s, raw.pos_ned_m, raw.vel_ned_m_s, ref, g)
-        u_x, u_y = lqg.update(y_x, y_y)
-        ff_x, ff_y = ref.snap[0] / g, ref.snap[1] / g
-        self._lqg_geom = (m, ff_x, ff_y)
-        wx_dot, wy_dot = body_from_tilt_acc(m, float(u_x) + ff_x, float(u_y) + ff_y)
-        a = self.attitude.input_gains
-        return wx_dot * (1.0 / a[0]), wy_dot * (1.0 / a[1])  # as eq (29) scales: by the inverse
 
 
 def _lag_s(w_rad_s: float) -> float:

@@ -167,13 +167,12 @@ def stated_disturbance_options(disturbance: Any) -> dict[str, float]:
     gust statistics a user would state (the larger of the x and y force gusts, of the roll and pitch
     torque gusts); nothing for other disturbance types (not statistics a controller could be told)."""
     out: dict[str, float] = {}
-    for key, axes in (("force", disturbance.force[:2]), ("torque", disturbance.torque[:2])):
+    for std_key, corr_key, axes in (("wind_force_std_n", "wind_force_corr_s", disturbance.force[:2]),
+                                    ("wind_torque_std_n_m", "wind_torque_corr_s", disturbance.torque[:2])):
         gusts = [a for a in axes if a.type == "gust" and a.std > 0.0]
         if gusts:
             big = max(gusts, key=lambda a: a.std)
-            name = "wind_force" if key == "force" else "wind_torque"
-            out[f"{name}_{'std_n' if key == 'force' else 'std_n_m'}"] = float(big.std)
-            out[f"{name}_corr_s"] = float(big.corr_time_s)
+            out[std_key], out[corr_key] = float(big.std), float(big.corr_time_s)
     return out
 
 
