@@ -175,3 +175,35 @@ def test_batch_ground_hold_matches_the_scalar_one() -> None:
             assert g.update(float(z[i])) == held[i], (k, i)
         released += int(np.count_nonzero(rel))
     assert released >= 3  # G2 released holds (climbs of 10 and 20 cm) as well as the detector
+
+
+def test_batch_matches_scalar_room_schedule() -> None:
+    """The room schedule (rctfc/control/room_schedule.py, H1-H3) per vehicle: two light step-onset plants of
+    the paper_lag sweep (runs 7 and 32, hovering near w_min: k < 1), the nominal one (k = 1), and a light
+    plant taking off from the ground (gusty: the estimate held until its own release)."""
+    from rctfc.sweep import runs as sweep_runs
+    from rctfc.sweep.spec import load_spec
+
+    spec = load_spec(Path(__file__).resolve().parents[1] / "sweeps" / "mc_step_paper_lag.yaml")
+    cell = sweep_runs.cells(spec)[0]
+    ds = [sweep_runs.draw(spec, r) for r in (7, 32)]
+    scs = [sweep_runs.scenario_for(spec, cell, d) for d in ds]
+    scs.append(replace(scs[0], true=scs[0].nominal))
+    traj = load_trajectory(PAPER_MISSION)
+    options = {"model_motor_tau_s": 0.04}
+    for i, _ref, _batch_r, diff, _k in _fly_both(scs, [d["seed"] for d in ds] + [5], "rct", options, traj):
+        assert diff < TOL_M, f"vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
+    batch = make_batch_controller("rct", scs[0].nominal, 1000, 3, **options)
+    run_batch(rig_from_scenarios(scs, [1, 2, 3], 2.0, 1000), batch, traj, 2.0, control_rate_hz=1000,
+              physics_rate_hz=1000)
+    k = batch.room.k
+    assert k[0] < 0.9 and k[1] < 0.9 and k[2] == 1.0
+
+    gusty = load_scenario("gusty")
+    ground = [gusty, replace(gusty, true=gusty.true.scaled(mass_kg=0.55))]
+    traj_g = load_trajectory(Path(__file__).resolve().parents[1] / "mission" / "gusty_sine.yaml")
+    options_g = stated_options(gusty.sensors, gusty.disturbance, gusty.motor_tau_s)
+    for i, ref, batch_g, diff, _k in _fly_both(ground, [31, 32], "rct", options_g, traj_g):
+        assert diff < TOL_M, f"ground vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
+        assert bool(batch_g.crash_code[i]) == bool(ref.crashed)
+        assert int(np.argmax(-ref.pos[:, 2] > 1e-12)) > 20  # stood on the ground (held) before lifting off

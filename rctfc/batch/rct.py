@@ -20,6 +20,7 @@ from rctfc.control.desired_attitude import feedforward_rate
 from rctfc.control.horizontal_lqg import HorizontalLQG
 from rctfc.control.rct import RCTController
 from rctfc.control.rct_filter import RCTFilter
+from rctfc.control.room_schedule import RoomSchedule
 from rctfc.control.soft_start import SoftStart
 from rctfc.types import RefSample
 
@@ -229,8 +230,10 @@ class BatchRCT:
         self.rate_mode, self.rate_dt, self.rate_alpha, self.rate_g = dr.mode, dr._dt, dr._alpha, dr._g
         self.a_kp, self.a_kd, self.a_a, self.a_ia, self.a_c = ac.k_p, ac.k_d, ac._a, ac._inv_a, ac._c
         ss = scalar.soft_start  # one schedule for the batch: every vehicle starts at the same cycle
-        self.att_gains = scalar._att_gains
+        self.att_gains, self.pos_gains = scalar._att_gains, scalar._pos_gains
         self.soft_start = SoftStart(scalar.rate_hz, ss.k0, ss.hold_s, ss.ramp_s)
+        rs = scalar.room  # (H1-H3) per vehicle
+        self.room = RoomSchedule(scalar.nominal, scalar.rate_hz, rs.w_rad_s, rs.k_min)
         self.gyro_ff = ac._gyro_ff
         self.p_lpf, self.p_est = BatchLowPass(pc._e_rate_lpf), BatchRateEstimator(pc._e_rate_est)
         self.a_lpf, self.a_est = BatchLowPass(ac._e_w_lpf), BatchRateEstimator(ac._e_w_est)
@@ -285,6 +288,9 @@ class BatchRCT:
                   self.att_filter, self.cmd_filter):
             f.reset()
         self.soft_start.reset()
+        self.room.reset()
+        if self.room.enabled:
+            (self.p_kp, self.p_kd), (self.a_kp, self.a_kd) = self.pos_gains, self.att_gains
         z = np.zeros(self.n)
         self.g_held = self.g_reported.copy()  # rctfc/control/ground_hold.py (G1, G2), per vehicle
         self.g_n = np.zeros(self.n, dtype=np.int64)
@@ -461,6 +467,20 @@ class BatchRCT:
         fy.set_applied(a[1] * u3 + f0[1])
         fz.set_applied(a[2] * u4 + f0[2])
 
+    def _schedule_room(self, u1_applied: Arr, held: Arr) -> None:
+        """RCTController._schedule_room per vehicle: (H1-H2) where not held, (H3) for the next cycle."""
+        rs = self.room
+        h0, k0 = rs.h, rs.k
+        rs.update(u1_applied)
+        if np.any(held):
+            rs.h, rs.k = np.where(held, h0, rs.h), np.where(held, k0, rs.k)
+        k = rs.k
+        (pkp, pkd), (akp, akd) = self.pos_gains, self.att_gains
+        self.p_kp, self.p_kd = (k * k * pkp[0], k * k * pkp[1], pkp[2]), (k * pkd[0], k * pkd[1], pkd[2])
+        akp, akd = RoomSchedule.scale(akp, akd, k)
+        ss = self.soft_start
+        self.a_kp, self.a_kd = ss.scale_gains(akp, akd) if ss.enabled and ss.k < 1.0 else (akp, akd)
+
     # ------------------------------------------------------------------------------------- update
     def update(self, pos: tuple, vel: tuple, q: tuple, omega: tuple, ref: RefSample) -> tuple:
         q_raw = q  # the LQG reads the unfiltered attitude
@@ -479,7 +499,9 @@ class BatchRCT:
         ss = self.soft_start
         if ss.enabled and ss.k < 1.0:  # rctfc/control/soft_start.py (S1, S2)
             ss.update()
-            self.a_kp, self.a_kd = ss.scale_gains(*self.att_gains)
+            k = self.room.k
+            self.a_kp, self.a_kd = ss.scale_gains(
+                *(self.att_gains if np.all(k == 1.0) else RoomSchedule.scale(*self.att_gains, k)))
         u2, u3, u4 = self._attitude(q, omega, q_r, w_r, w_r_dot)
         if self.lqg is not None:  # held vehicles fly the attitude loop's torques (RCTController.update)
             wx_dot, wy_dot = self.lqg.command(q_raw, omega, pos, vel, ref, self.lqg_fresh)
@@ -487,6 +509,8 @@ class BatchRCT:
         c, sat, applied = mix(u1, u2, u3, u4, self.w2_min, self.w2_max, self.inv_w2_max, self.prioritized)
         self._position_applied(q, applied[0], self.up1, self.up2)
         self._attitude_applied(applied[1], applied[2], applied[3])
+        if self.room.enabled:
+            self._schedule_room(applied[0], held)
         if self.lqg is not None:
             self.lqg.command_applied(self.a_a[0] * applied[1], self.a_a[1] * applied[2], sat)
             self.lqg_fresh = held  # vehicles held this cycle start afresh at their release

@@ -32,6 +32,7 @@ from rctfc.control.lqg_model import unstable_gains
 from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
 from rctfc.control.rct_config import RCTConfig
+from rctfc.control.room_schedule import RoomSchedule
 from rctfc.control.soft_start import SoftStart
 from rctfc.control.stability import ChannelIssue, LoopModel, check_channels, input_gain_range
 from rctfc.control.state_filter import AttitudeFilter, LowPass
@@ -78,10 +79,14 @@ class RCTController:
             rct_enabled=cfg.rct_enabled, gyro_ff=cfg.gyro_ff,
         )
         self._att_gains = (akp, akd)
+        self._pos_gains = (pkp, pkd)
         # with the RCT off (the paper's comparison) there is no fast x/y compensator to saturate the start
         k0 = cfg.att_soft_start_scale if cfg.rct_enabled else 1.0
         self.soft_start = SoftStart(rate, k0, cfg.att_soft_start_s, cfg.att_soft_start_ramp_s)
         self.mixer = Mixer(nominal, cfg.mixer)
+        # H1-H3; off where the LQG designs its own x/y and roll/pitch law, and with the RCT off (as the soft start)
+        w_room = cfg.room_schedule_rad_s if cfg.xy_law == "cascade" and cfg.stages == "all" and cfg.rct_enabled else 0.0
+        self.room = RoomSchedule(nominal, rate, w_room, cfg.room_schedule_floor)
         self.ground = GroundHold(rate)
         self._rct_on = cfg.rct_enabled
         self._held = False
@@ -200,6 +205,10 @@ class RCTController:
         self.attitude.reset()
         self.mixer.reset()
         self.soft_start.reset()
+        self.room.reset()
+        if self.room.enabled:
+            self.position.set_gains(*self._pos_gains)
+            self.attitude.set_gains(*self._att_gains)
         if self.lqg is not None:
             self.lqg.reset()
 
@@ -210,6 +219,20 @@ class RCTController:
         tr = self.position.thrust_ratio
         return {"thrust_ratio_rho": tr.rho, "thrust_estimator_rad_s": tr.w_rad_s,
                 "ground_hold_s": self._held_cycles / self.rate_hz}
+
+    def _schedule_room(self, u1_applied: float) -> None:
+        """(H1-H3) for the next cycle: x/y position and attitude gains scaled by the room schedule's k."""
+        rs = self.room
+        k_old = rs.k
+        k = float(rs.update(u1_applied))
+        rs.k = k
+        if k == k_old:
+            return
+        (pkp, pkd), (akp, akd) = self._pos_gains, self._att_gains
+        self.position.set_gains((k * k * pkp[0], k * k * pkp[1], pkp[2]), (k * pkd[0], k * pkd[1], pkd[2]))
+        akp, akd = RoomSchedule.scale(akp, akd, k)
+        ss = self.soft_start
+        self.attitude.set_gains(*(ss.scale_gains(akp, akd) if ss.enabled and ss.k < 1.0 else (akp, akd)))
 
     # ----------------------------------------------------------------------------------- update
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
@@ -232,7 +255,8 @@ class RCTController:
         ss = self.soft_start
         if ss.enabled and ss.k < 1.0:
             ss.update()
-            att.set_gains(*ss.scale_gains(*self._att_gains))
+            gains = self._att_gains if self.room.k == 1.0 else RoomSchedule.scale(*self._att_gains, self.room.k)
+            att.set_gains(*ss.scale_gains(*gains))
         u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
         lqg = self.lqg if self.lqg is not None and not self._held else None
         if lqg is not None:  # on the unfiltered state: its Kalman filter does the filtering
@@ -244,6 +268,8 @@ class RCTController:
         ua = mix.applied
         pos.set_applied(ua[0], des.up1, des.up2)
         att.set_applied(ua[1], ua[2], ua[3])
+        if self.room.enabled and not self._held:
+            self._schedule_room(ua[0])
         if lqg is not None:
             a = att.input_gains
             lqg.command_applied(a[0] * ua[1], a[1] * ua[2], mix.saturated)  # (L3) what the clipped rotors give

@@ -36,6 +36,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "acc_ff": False, "vel_err_filter_rad_s": 0.0, "rate_err_filter_rad_s": 0.0, "att_filter_rad_s": 0.0,
         "cmd_filter_rad_s": 0.0, "vel_err_estimator_rad_s": 0.0, "rate_err_estimator_rad_s": 0.0,
         "stability_rho": (0.5, 2.0), "att_soft_start_scale": 1.0, "thrust_estimator_rad_s": 0.0,
+        "room_schedule_rad_s": 0.0,
     },
 }
 
@@ -154,6 +155,11 @@ class RCTConfig:
         "rct_enabled at construction")
     att_soft_start_s: float = _f(1.5, "seconds the start-up attitude bandwidth is held (from the controller's reset)")
     att_soft_start_ramp_s: float = _f(1.0, "seconds of the linear ramp from the start-up bandwidth to the gains'")
+    room_schedule_rad_s: float = _f(
+        1.0, "bandwidth (rad/s; 0 = off, paper preset) of the hover-collective estimate that scales the attitude "
+        "and x/y bandwidths by sqrt(rotor room at hover / the nominal vehicle's), at most 1 "
+        "(rctfc/control/room_schedule.py, H1-H3): a plant hovering near a rotor limit flies slower")
+    room_schedule_floor: float = _f(0.5, "least bandwidth scale of the room schedule (0 < k_min <= 1)")
     model_delay_s: float = _f(
         0.0, "round-trip transport delay (s, sensor + actuator) the RCT filters' input model assumes")
     model_motor_tau_s: float = _f(0.0, "motor lag (s) the RCT filters' input model assumes")
@@ -265,13 +271,17 @@ class RCTConfig:
                      "model_delay_s", "model_motor_tau_s", "att_soft_start_s", "att_soft_start_ramp_s",
                      "sensor_pos_std_m", "sensor_vel_std_m_s",
                      "sensor_vel_estimator_rad_s", "sensor_rate_std_rad_s", "sensor_att_std_rad",
-                     "wind_force_std_n", "wind_torque_std_n_m", "lqg_penalty", "vehicle_motor_tau_s"):
+                     "wind_force_std_n", "wind_torque_std_n_m", "lqg_penalty", "vehicle_motor_tau_s",
+                     "room_schedule_rad_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= 1e4):
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 <= x <= 10000)")
         if not (math.isfinite(self.att_soft_start_scale) and 0.0 < self.att_soft_start_scale <= 1.0):
             raise InputError(f"rct: option att_soft_start_scale = {self.att_soft_start_scale!r} invalid "
                              "(allowed: 0 < x <= 1; 1 = off)")
+        if not (math.isfinite(self.room_schedule_floor) and 0.0 < self.room_schedule_floor <= 1.0):
+            raise InputError(f"rct: option room_schedule_floor = {self.room_schedule_floor!r} invalid "
+                             "(allowed: 0 < x <= 1)")
         if not (math.isfinite(self.ref_rate_tau_s) and self.ref_rate_tau_s > 0.0):
             raise InputError(f"rct: option ref_rate_tau_s = {self.ref_rate_tau_s!r} invalid (allowed: > 0 s)")
         for name in ("wind_force_corr_s", "wind_torque_corr_s"):
