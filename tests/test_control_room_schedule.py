@@ -58,12 +58,21 @@ def test_first_order_estimate_and_reset() -> None:
     assert rs.h == h_n and rs.k == 1.0
     off = RoomSchedule(NOMINAL, 1000.0, 0.0, 0.5)
     assert not off.enabled
-    arr = RoomSchedule(NOMINAL, 1000.0, 2.0, 0.5)  # arrays: one vehicle per element, the same numbers
-    scalar = RoomSchedule(NOMINAL, 1000.0, 2.0, 0.5)
-    for u in (4.0 * 0.5 * h_n, 4.0 * h_n):
+    # update() over arrays (the batch) and update_one() in floats (the scalar hot path): the same numbers,
+    # through the floor, the square root and the cap
+    arr = RoomSchedule(NOMINAL, 1000.0, 20.0, 0.5)
+    one = RoomSchedule(NOMINAL, 1000.0, 20.0, 0.5)
+    lo = NOMINAL.w2_min
+    us = [4.0 * u for u in np.concatenate([np.full(400, lo + 0.05 * (h_n - lo)), np.full(400, 0.5 * h_n),
+                                           np.full(400, 1.2 * h_n)])]
+    ks = set()
+    for u in us:
         k_arr = arr.update(np.array([u, 4.0 * h_n]))
-        k_one = scalar.update(u)
-    assert k_arr[0] == k_one and k_arr[1] == 1.0
+        k_one = one.update_one(u)
+        assert k_arr[0] == k_one and arr.h[0] == one.h
+        assert k_arr[1] == 1.0
+        ks.add(round(k_one, 3))
+    assert {0.5, 1.0} <= ks and len(ks) > 10
     assert RoomSchedule.scale((100.0, 25.0), (20.0, 10.0), 0.5) == ((25.0, 6.25), (10.0, 5.0))  # (H3)
     with pytest.raises(ValueError):
         RoomSchedule(NOMINAL, 1000.0, -1.0, 0.5)

@@ -58,6 +58,10 @@ def test_true_state_errors_beside_the_measured_ones(gusty_flight):
     # lift-off: this take-off stands 0.71 s (in-process), then climbs the 3 cm of G2 or the simulator's
     # EXTENDED_SYS_STATE says in air (measured 1.02 s)
     assert 0.6 < est["ground_hold_s"] < 2.5, est
+    # the room schedule (rctfc/control/room_schedule.py): gusty's heavier plant hovers with more room than
+    # the nominal vehicle, so its bandwidths stay; the hover estimate reads the true plant's w^2, not nominal
+    assert est["room_scale_k"] == 1.0
+    assert 1.1 * 377_000 < est["room_hover_w2_rad2_s2"] < 1.6 * 377_000, est
 
 
 def test_truth_stream_has_one_row_per_control_step(gusty_flight):

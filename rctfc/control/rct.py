@@ -215,17 +215,18 @@ class RCTController:
     def estimates(self) -> dict[str, float]:
         """What the controller has learned (run.json `controller_estimates`): the specific-thrust ratio rho
         (true/nominal k_fw/m, thrust_ratio.py; 1 while its estimate is off) and its bandwidth, and the seconds
-        since the reset that the ground hold (ground_hold.py) held the compensators."""
+        since the reset that the ground hold (ground_hold.py) held the compensators, and the room schedule's
+        bandwidth scale k and hover estimate h (w^2 per rotor, rad^2/s^2; room_schedule.py)."""
         tr = self.position.thrust_ratio
         return {"thrust_ratio_rho": tr.rho, "thrust_estimator_rad_s": tr.w_rad_s,
-                "ground_hold_s": self._held_cycles / self.rate_hz}
+                "ground_hold_s": self._held_cycles / self.rate_hz,
+                "room_scale_k": float(self.room.k), "room_hover_w2_rad2_s2": float(self.room.h)}
 
     def _schedule_room(self, u1_applied: float) -> None:
         """(H1-H3) for the next cycle: x/y position and attitude gains scaled by the room schedule's k."""
         rs = self.room
         k_old = rs.k
-        k = float(rs.update(u1_applied))
-        rs.k = k
+        k = rs.update_one(u1_applied)
         if k == k_old:
             return
         (pkp, pkd), (akp, akd) = self._pos_gains, self._att_gains

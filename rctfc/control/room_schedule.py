@@ -60,10 +60,17 @@ class RoomSchedule:
         self.k: Any = 1.0
 
     def update(self, u1_applied: Any) -> Any:
-        """(H1) with this cycle's applied collective, then (H2); returns k."""
+        """(H1) with this cycle's applied collective, then (H2), per vehicle over arrays; returns k."""
         self.h = h = self.h + self._a * (0.25 * u1_applied - self.h)
         room = np.minimum(h - self._lo, self._hi - h) * (1.0 / self._room_n)
         self.k = np.sqrt(np.clip(room, self.k_min * self.k_min, 1.0))
+        return self.k
+
+    def update_one(self, u1_applied: float) -> float:
+        """update() for one vehicle in plain floats (the scalar controller's hot path; tests pin the two)."""
+        self.h = h = self.h + self._a * (0.25 * u1_applied - self.h)
+        room = min(h - self._lo, self._hi - h) * (1.0 / self._room_n)
+        self.k = 1.0 if room >= 1.0 else math.sqrt(max(room, self.k_min * self.k_min))
         return self.k
 
     @staticmethod
