@@ -141,7 +141,7 @@ def test_batch_matches_scalar_horizontal_lqg() -> None:
     scs = [base, replace(base, true=base.true.scaled(mass_kg=1.25)),
            replace(base, true=base.true.scaled(k_fw_n_s2=1.3))]
     options = {**stated_options(base.sensors, base.disturbance, base.motor_tau_s), "xy_law": "lqg",
-               "stability_uncertainty": 0.2}
+               "lqg_gain_id_s": 0.0, "stability_uncertainty": 0.2}  # one shared design: BatchRCT's LQG
     lift, saturated = [], 0
     tol_m = 1e-7  # the estimator's matrix products round differently for (n,) and (N, n) (BLAS kernels)
     for i, ref, _batch, diff, _k in _fly_both(scs, [21, 22, 23], "rct", options, traj):
@@ -207,3 +207,18 @@ def test_batch_matches_scalar_room_schedule() -> None:
         assert diff < TOL_M, f"ground vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
         assert bool(batch_g.crash_code[i]) == bool(ref.crashed)
         assert int(np.argmax(-ref.pos[:, 2] > 1e-12)) > 20  # stood on the ground (held) before lifting off
+
+
+def test_batch_flies_the_identified_lqg_per_vehicle() -> None:
+    """gusty's default (R6: the LQG designed for each vehicle's identified roll/pitch gains, L4-L5): the
+    batch runs one scalar controller per vehicle (rctfc/batch/per_vehicle.py), trajectory for trajectory."""
+    from rctfc.batch.per_vehicle import PerVehicleRCT
+
+    traj = load_trajectory(Path(__file__).resolve().parents[1] / "mission" / "gusty_sine.yaml")
+    base = load_scenario("gusty")
+    scs = [base, replace(base, true=base.true.scaled(mass_kg=1.1)), replace(base, true=base.true.scaled(jx_kg_m2=0.8))]
+    options = stated_options(base.sensors, base.disturbance, base.motor_tau_s)
+    assert isinstance(make_batch_controller("rct", base.nominal, 1000, 3, **options), PerVehicleRCT)
+    for i, ref, _batch, diff, _k in _fly_both(scs, [1, 2, 3], "rct", options, traj):
+        assert diff == 0.0, f"vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
+        assert not ref.crashed

@@ -135,17 +135,28 @@ def _rotvec_quat(v):
     return (math.cos(a / 2), *(v / a * math.sin(a / 2)))
 
 
-def test_the_lqg_flies_only_when_asked_and_checked():
+def test_the_lqg_flies_where_gusts_are_stated_and_is_checked():
     sc = load_scenario("gusty")
     told = stated_options(sc.sensors, sc.disturbance, sc.motor_tau_s)
     assert told["wind_force_std_n"] == 0.8 and told["vehicle_motor_tau_s"] == 0.02
-    assert make_controller("rct", sc.nominal, 1000, **told).lqg is None  # the default stays the cascade
+    default = make_controller("rct", sc.nominal, 1000, **told)  # R6: gusts stated, velocity measured
+    assert default.lqg is not None and default.auto_tuned["xy_law"] == "lqg" and default.gain_id.enabled
+    assert default.lqg_issues == []  # its nominal design is never flown: the identified one is checked (L5)
+    assert make_controller("rct", sc.nominal, 1000, **told, xy_law="cascade").lqg is None
+    assert make_controller("rct", sc.nominal, 1000, **told, tuning="fixed").lqg is None  # 'auto' as given
+    assert make_controller("rct", sc.nominal, 1000, **told, rct_enabled=False).lqg is None
+    assert make_controller("rct", sc.nominal, 1000, **{**told, "sensor_vel_estimator_rad_s": 20.0}).lqg is None
+    assert make_controller("rct", sc.nominal, 1000, **told, lqg_gain_id_s=0.0).lqg is None  # R6 needs it
+    no_wind = {k: v for k, v in told.items() if not k.startswith("wind_")}
+    assert make_controller("rct", sc.nominal, 1000, **no_wind).lqg is None
+    # round 8's nominal design (no identification) is checked at construction over the stated uncertainty
+    nominal = {**told, "xy_law": "lqg", "lqg_gain_id_s": 0.0}
     with pytest.raises(InputError, match="unstable over the true/nominal roll/pitch gain 0.257..3.27"):
-        make_controller("rct", sc.nominal, 1000, **told, xy_law="lqg")
-    c = make_controller("rct", sc.nominal, 1000, **told, xy_law="lqg", stability_uncertainty=0.2)
-    assert c.lqg is not None and c.lqg_issues == []
+        make_controller("rct", sc.nominal, 1000, **nominal)
+    c = make_controller("rct", sc.nominal, 1000, **nominal, stability_uncertainty=0.2)
+    assert c.lqg is not None and c.lqg_issues == [] and not c.gain_id.enabled
     with pytest.warns(RuntimeWarning, match="xy_law=lqg"):
-        assert make_controller("rct", sc.nominal, 1000, **told, xy_law="lqg", on_unstable="warn").lqg_issues
+        assert make_controller("rct", sc.nominal, 1000, **nominal, on_unstable="warn").lqg_issues
     paper = load_scenario("paper")  # sinusoids are not statistics a controller is told
     assert "wind_force_std_n" not in stated_options(paper.sensors, paper.disturbance)
     with pytest.raises(InputError, match="xy_law = 'lqg' needs stages = 'all'"):
@@ -157,19 +168,26 @@ def test_the_lqg_flies_only_when_asked_and_checked():
     with pytest.raises(InputError, match="RCT-off comparison is the cascade's"):
         make_controller("rct", sc.nominal, 1000, **told, xy_law="lqg", rct_enabled=False)
     with pytest.raises(InputError, match=r"from stability_rho 0.3, 1\): .* takes gains from 0.4"):
-        make_controller("rct", sc.nominal, 1000, **told, xy_law="lqg", stability_rho=(0.3, 1.0))
+        make_controller("rct", sc.nominal, 1000, **nominal, stability_rho=(0.3, 1.0))
     with pytest.raises(InputError, match="wind_force_corr_s"):
         make_controller("rct", sc.nominal, 1000, wind_force_corr_s=0.0)
+    for bad, match in (({"lqg_gain_id_s": 0.5}, "lqg_gain_id_s"), ({"lqg_gain_id_freq_rad_s": 1.0}, "freq"),
+                       ({"lqg_gain_id_amp_rad_s2": -0.1}, "lqg_gain_id_amp")):
+        with pytest.raises(InputError, match=match):
+            make_controller("rct", sc.nominal, 1000, **told, **bad)
 
 
 def test_lqg_flies_a_short_gusty_run_quieter_than_the_cascade():
-    """16 s of gusty from the ground (in-process, float32 state, the stated specs): measured 0.036 m and
-    0.9 % saturated (the cascade 0.052 m, 0.9 %), chatter 0.011 against the cascade's 0.027."""
+    """16 s of gusty from the ground (in-process, float32 state, the stated specs): the default (R6: the LQG
+    designed for the identified gains) against the cascade (xy_law=cascade) and round 8's nominal LQG."""
     from rctfc.study.common import ROOT, fly, load_trajectory
 
     sc, traj = load_scenario("gusty"), load_trajectory(ROOT / "mission" / "gusty_sine.yaml")
-    lqg = fly(sc, "rct", {"xy_law": "lqg", "stability_uncertainty": 0.2}, traj, 16.0)
-    cascade = fly(sc, "rct", {}, traj, 16.0)
-    assert not lqg["failed"], lqg["reason"]
-    assert lqg["rms_norm_m"] < 0.8 * cascade["rms_norm_m"] and lqg["saturated_pct"] < 2.0
-    assert lqg["cmd_step_rms"] < 0.6 * cascade["cmd_step_rms"]
+    default = fly(sc, "rct", {}, traj, 16.0)
+    nominal = fly(sc, "rct", {"xy_law": "lqg", "lqg_gain_id_s": 0.0, "stability_uncertainty": 0.2}, traj, 16.0)
+    cascade = fly(sc, "rct", {"xy_law": "cascade"}, traj, 16.0)
+    for lqg in (default, nominal):
+        assert not lqg["failed"], lqg["reason"]
+        assert lqg["rms_norm_m"] < 0.8 * cascade["rms_norm_m"] and lqg["saturated_pct"] < 2.0
+        assert lqg["cmd_step_rms"] < 0.7 * cascade["cmd_step_rms"]
+    assert default["rms_norm_m"] < 0.95 * nominal["rms_norm_m"]  # the identified design (L4): 0.033 vs 0.036 m

@@ -73,6 +73,10 @@ def make_batch_controller(name: str, nominal: Any, rate_hz: float, n: int, **opt
     from rctfc.errors import InputError
 
     scalar = make_controller(name, nominal, rate_hz, **options)
+    if name == "rct" and scalar.gain_id.enabled:  # one LQG design per vehicle in flight
+        from rctfc.batch.per_vehicle import PerVehicleRCT
+
+        return PerVehicleRCT([scalar] + [make_controller(name, nominal, rate_hz, **options) for _ in range(n - 1)])
     if name == "rct":
         from rctfc.batch.rct import BatchRCT
 

@@ -22,6 +22,7 @@ from rctfc.control.rct import RCTController
 from rctfc.control.rct_filter import RCTFilter
 from rctfc.control.room_schedule import RoomSchedule
 from rctfc.control.soft_start import SoftStart
+from rctfc.errors import InputError
 from rctfc.types import RefSample
 
 Arr = np.ndarray
@@ -247,6 +248,9 @@ class BatchRCT:
         self._none = np.zeros(n, dtype=bool)  # _ground's answer while nothing is held (read-only)
         self.lqg = None  # xy_law=lqg: the scalar's design over (N, n) estimates (horizontal_lqg.py)
         if scalar.lqg is not None:
+            if scalar.gain_id.enabled:
+                raise InputError("rct: BatchRCT runs one LQG design for all vehicles; with lqg_gain_id_s > 0 "
+                                 "(one design per vehicle) make_batch_controller returns PerVehicleRCT")
             self.lqg = HorizontalLQG(scalar.lqg.models, scalar.lqg.penalty_option)  # the cached design
         self.reset()
 

@@ -37,6 +37,7 @@ class AttitudeControl:
         lk = p.arm_length_m * p.k_fw_n_s2
         self._a = (lk / p.jx_kg_m2, lk / p.jy_kg_m2, p.k_fm_m * p.k_fw_n_s2 / p.jz_kg_m2)  # A_tau^N
         self._inv_a = tuple(1.0 / a for a in self._a)
+        self._a_n = self._a
         jx, jy, jz = p.jx_kg_m2, p.jy_kg_m2, p.jz_kg_m2
         self._c = ((jy - jz) / jx, (jz - jx) / jy, (jx - jy) / jz)  # -J^-1 w x J w = c * (wy wz, ...)
         self.filters = tuple(RCTFilter(g, rate_hz, form, rct_enabled, hold) for g in g_tau)
@@ -53,6 +54,11 @@ class AttitudeControl:
         return self._a
 
     # ------------------------------------------------------------------------------------ setters
+    def set_input_gain_scale(self, rho_x: float, rho_y: float) -> None:
+        """A_tau = rho A_tau^N for roll and pitch (an identified true/nominal gain, gain_id.py); 1, 1 = nominal."""
+        self._a = (rho_x * self._a_n[0], rho_y * self._a_n[1], self._a_n[2])
+        self._inv_a = tuple(1.0 / a for a in self._a)
+
     def set_gains(self, k_p: Vec3, k_d: Vec3) -> None:
         """K_tau^p on e_q (1/s^2) and K_tau^d on e_w (1/s), per axis roll, pitch, yaw."""
         self.k_p, self.k_d = tuple(k_p), tuple(k_d)

@@ -15,12 +15,20 @@ can know: the nominal vehicle, the stated sensor noise (sensor_* options), the s
        for long (gusty's gust peaks). While the mixer clips, the gains blend towards the better damped law
        of FALLBACK_FACTOR x lambda with a weight FALLBACK_Q_V_S2 on E[v^2] (sigma rises over BLEND_UP_S),
        and return over BLEND_DOWN_S;
-  (L3) the estimator is fed the applied command (after the mixer's clipping), as the RCT filters are.
-Opt-in, not the default: measured on gusty (docs/rct_controller.md, "Round 8") it is more accurate and
-quieter than the cascade (0.035 against 0.052 m, chatter 0.40x RCT off) but loses more seeds once its
-command stays clipped (3 of the sweep's 40, the cascade 1), and its loop is stable for a true/nominal
-roll/pitch input gain from about 0.47 to about 33 (without delay), so RCTController's check refuses it
-at the default +-40 % (0.26..3.27). The gust model is zero-mean and the law has no integral action: a
+  (L3) the estimator is fed the applied command (after the mixer's clipping), as the RCT filters are;
+  (L4) with lqg_gain_id_s > 0 (default 2 s) the cascade flies the take-off and a short identification of
+       the true/nominal roll and pitch input gains (gain_id.py, I1-I2); the design then takes the
+       identified authority (rho x the rotor room the true hover leaves, room_schedule.py) per axis, and
+       the command is scaled by the identified gain (identified_design);
+  (L5) that design engages only if its law and fallback are stable for a true gain within x0.8..1.25
+       (ID_MARGIN) of the identified one; else the cascade flies on (RCTController.lqg_engage_issue).
+The default where gusts are stated (tuning=auto's R6, xy_law='auto'; docs/rct_controller.md "Round 9"): on
+gusty, with L4-L5, 0.029 m against the cascade's 0.052 m on the shipped seed (in-process; 0.030-0.031 m
+through the real processes), 0.26 % of the cycles saturated, chatter 0.54x RCT off, and 0 of 40 gust and
+noise seeds lost (the cascade 1 of the sweep's 40). Round 8's nominal design (lqg_gain_id_s = 0) lost 3
+of those 40, and its loop is stable for a true/nominal roll/pitch gain from about 0.47 to about 33 only
+(without delay), so RCTController refuses it at the default +-40 % (0.26..3.27); the identified design
+is checked where it flies (L5) instead. The gust model is zero-mean and the law has no integral action: a
 steady wind leaves a small steady error (gusty's 0.5 N mean: about 8 mm). It needs stated gusts
 (wind_force_std_n > 0): without them the penalty search reaches its floor (a near-deadbeat law).
 
@@ -32,6 +40,7 @@ through the same 2x2 matrix. Reference: th_ref = acc_ref / g, th_ref' = jerk / g
 
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import lru_cache
 from typing import Any
 
@@ -45,6 +54,7 @@ from rctfc.control.lqg_model import (
     lqg_gains,
     pair_torque_room_n_m,
     penalty_for_share,
+    unstable_gains,
 )
 from rctfc.vehicle import VehicleParams
 
@@ -73,12 +83,36 @@ def nominal_models(nominal: VehicleParams, rate_hz: float, *, pos_std_m: float, 
 
 
 @lru_cache(maxsize=64)
-def design(m: AxisModel, penalty: float) -> tuple[DiscreteLQG, np.ndarray, float]:
+def design(m: AxisModel, penalty: float,
+           fallback_factor: float = FALLBACK_FACTOR) -> tuple[DiscreteLQG, np.ndarray, float]:
     """(the law at its penalty, the fallback's K, the penalty used); penalty 0 = (L1). Cached: the models
     are frozen, and a sweep builds one controller per cell."""
     lam = penalty if penalty > 0.0 else penalty_for_share(m, SAT_SHARE_PER_AXIS)
-    k_fallback = lqg_gains(m, FALLBACK_FACTOR * lam, FALLBACK_Q_V_S2)[0][0]
+    k_fallback = lqg_gains(m, fallback_factor * lam, FALLBACK_Q_V_S2)[0][0]
     return discrete_lqg(m, lam, 1.0 / m.rate_hz), k_fallback, lam
+
+
+ID_MARGIN = 1.25  # (L5) an identified design must hold for a true gain within x0.8..1.25 of the identified one
+IDENTIFIED_FALLBACK_FACTOR = 30.0  # (L2) for an identified design (gusty, 40 seeds: 0 lost; with 10: 1)
+
+
+def identified_design(models: tuple[AxisModel, AxisModel], rho_roll_pitch: tuple[float, float], room_ratio: float,
+                      penalty: float = 0.0) -> tuple[tuple[AxisModel, AxisModel], list[str], tuple[float, float]]:
+    """(L4) The axis models with the identified authority: rho (true/nominal roll or pitch gain,
+    gain_id.py) x room_ratio (the rotor room at the true hover over the nominal's, room_schedule.py) x the
+    nominal authority; x is flown by pitch, y by roll. The command is then in true angular acceleration
+    (eq 29's model at the identified gain). (L5) Each axis's law and fallback checked over ID_MARGIN.
+    Returns (models, the unstable (axis, rho) found, rho)."""
+    rho_roll, rho_pitch = rho_roll_pitch
+    new = (replace(models[0], authority_rad_s2=models[0].authority_rad_s2 * rho_pitch * room_ratio),
+           replace(models[1], authority_rad_s2=models[1].authority_rad_s2 * rho_roll * room_ratio))
+    rhos = np.geomspace(1.0 / ID_MARGIN, ID_MARGIN, 9)
+    issues = []
+    for axis, m in zip("xy", new, strict=True):
+        _, k_lo, lam = design(m, penalty, IDENTIFIED_FALLBACK_FACTOR)
+        bad = sorted(set(unstable_gains(m, lam, rhos)) | set(unstable_gains(m, lam, rhos, k_lo[None, :])))
+        issues += [f"axis {axis} at x{r:.2f}" for r in bad]
+    return new, issues, (float(rho_roll), float(rho_pitch))
 
 
 class HorizontalLQG:
@@ -87,8 +121,14 @@ class HorizontalLQG:
     y_*: (p, v, th, w) errors, shape (4,) or (N, 4) for N vehicles (rctfc/batch/rct.py)."""
 
     def __init__(self, models: tuple[AxisModel, AxisModel], penalty: float = 0.0) -> None:
+        self.set_models(models, penalty)
+        self.reset()
+
+    def set_models(self, models: tuple[AxisModel, AxisModel], penalty: float = 0.0,
+                   fallback_factor: float = FALLBACK_FACTOR) -> None:
+        """The law and the estimator from these models (design cached); the caller resets the estimates."""
         self.models, self.penalty_option = models, penalty
-        d = [design(m, penalty) for m in models]
+        d = [design(m, penalty, fallback_factor) for m in models]
         self.laws = (d[0][0], d[1][0])
         self.fallback_k = (d[0][1], d[1][1])
         self.penalties = (d[0][2], d[1][2])
@@ -96,7 +136,6 @@ class HorizontalLQG:
         self._up, self._down = 1.0 / (BLEND_UP_S * rate), 1.0 / (BLEND_DOWN_S * rate)
         self._h = tuple(np.hstack([law.f, law.g_u[:, None], law.g_y]) for law in self.laws)  # [F | G_u | G_y]
         self._z = tuple(np.zeros(h.shape[1]) for h in self._h)  # one vehicle's [x; u; y]
-        self.reset()
 
     def reset(self) -> None:
         self.x: list[np.ndarray] | None = None  # estimates per axis, (n,) or (N, n)

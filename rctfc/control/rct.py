@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import replace
 from typing import Any
 
@@ -26,8 +27,15 @@ import numpy as np
 
 from rctfc.control.attitude import AttitudeControl
 from rctfc.control.desired_attitude import DesiredAttitude, DesiredRate
+from rctfc.control.gain_id import InputGainID
 from rctfc.control.ground_hold import GroundHold
-from rctfc.control.horizontal_lqg import HorizontalLQG, nominal_models
+from rctfc.control.horizontal_lqg import (
+    ID_MARGIN,
+    IDENTIFIED_FALLBACK_FACTOR,
+    HorizontalLQG,
+    identified_design,
+    nominal_models,
+)
 from rctfc.control.lqg_model import unstable_gains
 from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
@@ -60,6 +68,8 @@ class RCTController:
         self.auto_tuned = auto_changes(cfg, rate)  # tuning=auto: bandwidths from the stated sensor specs
         if self.auto_tuned:
             cfg = replace(cfg, **self.auto_tuned)
+        if cfg.xy_law == "auto":  # R6 did not pick the LQG (or tuning=fixed, another preset): the cascade
+            cfg = replace(cfg, xy_law="cascade")
         self.config = cfg
         self.nominal = nominal
         self.rate_hz = rate
@@ -84,9 +94,19 @@ class RCTController:
         k0 = cfg.att_soft_start_scale if cfg.rct_enabled else 1.0
         self.soft_start = SoftStart(rate, k0, cfg.att_soft_start_s, cfg.att_soft_start_ramp_s)
         self.mixer = Mixer(nominal, cfg.mixer)
-        # H1-H3; off where the LQG designs its own x/y and roll/pitch law, and with the RCT off (as the soft start)
-        w_room = cfg.room_schedule_rad_s if cfg.xy_law == "cascade" and cfg.stages == "all" and cfg.rct_enabled else 0.0
+        # H1-H3, for the cascade wherever it flies (with xy_law=lqg: the take-off and the identification);
+        # off with the RCT off (the paper's comparison, as the soft start) and with the autopilot's attitude loop
+        w_room = cfg.room_schedule_rad_s if cfg.stages == "all" and cfg.rct_enabled else 0.0
         self.room = RoomSchedule(nominal, rate, w_room, cfg.room_schedule_floor)
+        # xy_law=lqg: the roll/pitch gain identified at the start, the LQG designed for it (gain_id.py, L4-L5)
+        id_s = cfg.lqg_gain_id_s if cfg.xy_law == "lqg" else 0.0
+        self.gain_id = InputGainID(rate, id_s, cfg.lqg_gain_id_amp_rad_s2, cfg.lqg_gain_id_freq_rad_s,
+                                   cfg.vehicle_motor_tau_s)
+        self._x_applied = (0.0, 0.0)
+        self._lqg_job: Future | None = None
+        self._lqg_wait = 0
+        self._lqg_engaged = cfg.xy_law == "lqg" and not self.gain_id.enabled
+        self.lqg_engage_issue: str | None = None  # why the identified LQG was not engaged (the cascade flies)
         self.ground = GroundHold(rate)
         self._rct_on = cfg.rct_enabled
         self._held = False
@@ -109,7 +129,9 @@ class RCTController:
                 force_std_n=cfg.wind_force_std_n, force_corr_s=cfg.wind_force_corr_s,
                 torque_std_n_m=cfg.wind_torque_std_n_m, torque_corr_s=cfg.wind_torque_corr_s,
                 motor_tau_s=cfg.vehicle_motor_tau_s), cfg.lqg_penalty)
-            self.lqg_issues = self._check_lqg(cfg, self.lqg)
+            self._lqg_nominal = self.lqg.models
+            if not self.gain_id.enabled:  # with the identification the nominal design is never flown
+                self.lqg_issues = self._check_lqg(cfg, self.lqg)
 
     @staticmethod
     def _check_stability(cfg: RCTConfig, rate: float) -> list[ChannelIssue]:
@@ -206,6 +228,14 @@ class RCTController:
         self.mixer.reset()
         self.soft_start.reset()
         self.room.reset()
+        self.gain_id.reset()
+        self._x_applied = (0.0, 0.0)
+        if self.gain_id.enabled:  # back to the nominal models until the next identification
+            self.attitude.set_input_gain_scale(1.0, 1.0)
+            if self._lqg_job is not None:
+                self._lqg_job.cancel()
+            self._lqg_job, self._lqg_engaged, self.lqg_engage_issue = None, False, None
+            self.lqg.set_models(self._lqg_nominal, self.config.lqg_penalty)
         if self.room.enabled:
             self.position.set_gains(*self._pos_gains)
             self.attitude.set_gains(*self._att_gains)
@@ -216,11 +246,30 @@ class RCTController:
         """What the controller has learned (run.json `controller_estimates`): the specific-thrust ratio rho
         (true/nominal k_fw/m, thrust_ratio.py; 1 while its estimate is off) and its bandwidth, and the seconds
         since the reset that the ground hold (ground_hold.py) held the compensators, and the room schedule's
-        bandwidth scale k and hover estimate h (w^2 per rotor, rad^2/s^2; room_schedule.py)."""
+        bandwidth scale k and hover estimate h (w^2 per rotor, rad^2/s^2; room_schedule.py); with xy_law=lqg's
+        identification the identified roll and pitch gains and whether the LQG flies (1) or the cascade (0)."""
         tr = self.position.thrust_ratio
         return {"thrust_ratio_rho": tr.rho, "thrust_estimator_rad_s": tr.w_rad_s,
                 "ground_hold_s": self._held_cycles / self.rate_hz,
-                "room_scale_k": float(self.room.k), "room_hover_w2_rad2_s2": float(self.room.h)}
+                "room_scale_k": float(self.room.k), "room_hover_w2_rad2_s2": float(self.room.h),
+                **({"lqg_gain_id_rho_roll": self.gain_id.rho[0], "lqg_gain_id_rho_pitch": self.gain_id.rho[1],
+                    "lqg_engaged": float(self._lqg_engaged)} if self.gain_id.enabled else {})}
+
+    def _engage_lqg(self, job: tuple) -> None:
+        """(L5) The identified design, if its loop is stable over the identification's error: the LQG flies
+        from this cycle (fresh estimates), with eq (29)'s model at the identified gain; else the cascade."""
+        models, issues, (rho_roll, rho_pitch) = job
+        self._lqg_job = None
+        if issues:
+            self.lqg_engage_issue = ("xy_law=lqg: the design for the identified roll/pitch gain "
+                                     f"{rho_roll:.2f} / {rho_pitch:.2f} is unstable within x{1 / ID_MARGIN:.2f}.."
+                                     f"{ID_MARGIN:.2f} of it ({', '.join(issues[:4])}); the cascade flies on")
+            warnings.warn(self.lqg_engage_issue, RuntimeWarning, stacklevel=3)
+            return
+        self.lqg.set_models(models, self.config.lqg_penalty, IDENTIFIED_FALLBACK_FACTOR)
+        self.lqg.reset()
+        self.attitude.set_input_gain_scale(rho_roll, rho_pitch)
+        self._lqg_engaged = True
 
     def _schedule_room(self, u1_applied: float) -> None:
         """(H1-H3) for the next cycle: x/y position and attitude gains scaled by the room schedule's k."""
@@ -259,16 +308,31 @@ class RCTController:
             gains = self._att_gains if self.room.k == 1.0 else RoomSchedule.scale(*self._att_gains, self.room.k)
             att.set_gains(*ss.scale_gains(*gains))
         u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
-        lqg = self.lqg if self.lqg is not None and not self._held else None
+        lqg = self.lqg if self.lqg is not None and not self._held and self._lqg_engaged else None
         if lqg is not None:  # on the unfiltered state: its Kalman filter does the filtering
             wx_dot, wy_dot = lqg.command(raw.quat, raw.omega_frd_rad_s, raw.pos_ned_m, raw.vel_ned_m_s, ref)
             a = att.input_gains
             u2, u3 = wx_dot * (1.0 / a[0]), wy_dot * (1.0 / a[1])  # as eq (29) scales: by the inverse
+        gid = self.gain_id
+        if not gid.done and not self._held:  # xy_law=lqg: (I1) the dither on the cascade's command, (I2)
+            d_x, d_y = gid.update(raw.omega_frd_rad_s[0], raw.omega_frd_rad_s[1], *self._x_applied)
+            a = att.input_gains
+            u2, u3 = u2 + d_x / a[0], u3 + d_y / a[1]
+            if gid.done:
+                self._lqg_job = _identified_lqg_job(self.lqg, gid.rho, self.room.room_ratio(), self.config)
+                self._lqg_wait = round(LQG_DESIGN_WAIT_S * self.rate_hz)
+        elif self._lqg_job is not None and not self._held:
+            self._lqg_wait -= 1
+            if self._lqg_wait <= 0:
+                self._engage_lqg(self._lqg_job.result())
         mix = self.mixer
         c = mix.update(u1, u2, u3, u4)
         ua = mix.applied
         pos.set_applied(ua[0], des.up1, des.up2)
         att.set_applied(ua[1], ua[2], ua[3])
+        if not gid.done:  # (I2) reads last cycle's applied nominal angular accelerations
+            a = att.input_gains
+            self._x_applied = (a[0] * ua[1], a[1] * ua[2])
         if self.room.enabled and not self._held:
             self._schedule_room(ua[0])
         if lqg is not None:
@@ -285,6 +349,20 @@ class RCTController:
             "sat_count": float(mix.saturation_count),
         }
         return ControlOutput(c, mix.saturated, f_t, q_r, extra)
+
+
+LQG_DESIGN_WAIT_S = 0.2  # (L5) the design runs beside the loop; the LQG engages this long after the window
+_DESIGNER: ThreadPoolExecutor | None = None
+
+
+def _identified_lqg_job(lqg: HorizontalLQG, rho: list[float], room_ratio: float, cfg: RCTConfig) -> Future:
+    """(L4) The LQG's models with the identified authority, designed off the control thread (a design takes
+    about 50 ms); the controller collects it LQG_DESIGN_WAIT_S later, at a fixed cycle, so a lockstep flight
+    stays deterministic."""
+    global _DESIGNER
+    if _DESIGNER is None:
+        _DESIGNER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rctfc-lqg-design")
+    return _DESIGNER.submit(identified_design, lqg.models, (rho[0], rho[1]), room_ratio, cfg.lqg_penalty)
 
 
 def _lag_s(w_rad_s: float) -> float:

@@ -25,7 +25,7 @@ ON_UNSTABLE = ("error", "warn")
 TUNINGS = ("auto", "fixed")
 MIXER_MODES = ("clip", "prioritized")
 STAGES = ("all", "position")
-XY_LAWS = ("cascade", "lqg")
+XY_LAWS = ("auto", "cascade", "lqg")
 PRESETS: dict[str, dict[str, Any]] = {
     # the defaults: accurate and quiet under real sensing (docs/rct_controller.md, issue 12)
     "default": {},
@@ -160,6 +160,13 @@ class RCTConfig:
         "and x/y bandwidths by sqrt(rotor room at hover / the nominal vehicle's), at most 1 "
         "(rctfc/control/room_schedule.py, H1-H3): a plant hovering near a rotor limit flies slower")
     room_schedule_floor: float = _f(0.5, "least bandwidth scale of the room schedule (0 < k_min <= 1)")
+    lqg_gain_id_s: float = _f(
+        2.0, "xy_law=lqg: seconds of the start-up dither that identifies the true/nominal roll and pitch input "
+        "gains (rctfc/control/gain_id.py, I1-I2) while the cascade flies; the LQG is then designed for them "
+        "(horizontal_lqg.py, L4-L5); 0 = the nominal design from the release (round 8)")
+    lqg_gain_id_amp_rad_s2: float = _f(
+        0.1, "amplitude of the identification dither (nominal angular acceleration, rad/s^2)")
+    lqg_gain_id_freq_rad_s: float = _f(20.0, "frequency of the identification dither (rad/s, 5..100)")
     model_delay_s: float = _f(
         0.0, "round-trip transport delay (s, sensor + actuator) the RCT filters' input model assumes")
     model_motor_tau_s: float = _f(0.0, "motor lag (s) the RCT filters' input model assumes")
@@ -188,12 +195,12 @@ class RCTConfig:
         0.0, "stated rotor speed lag (s, the motors' first-order time constant: a data-sheet value), for "
         "xy_law=lqg (the cascade's RCT input model uses model_motor_tau_s)")
     xy_law: str = _f(
-        "cascade",
-        "the x/y position and roll/pitch law: 'cascade' (eqs 12-16 -> q^r -> eqs 28-31, the paper's) or "
-        "'lqg' (per axis a Kalman filter and an LQR designed together from the nominal vehicle and the stated "
-        "sensor, gust and motor specs: rctfc/control/horizontal_lqg.py; its loop takes a true/nominal "
-        "roll/pitch gain from about 0.47 to 33, so the stability check refuses it at the default "
-        "stability_uncertainty 0.4 (0.26..3.27): state <= 0.2)",
+        "auto",
+        "the x/y position and roll/pitch law: 'cascade' (eqs 12-16 -> q^r -> eqs 28-31, the paper's), 'lqg' (per "
+        "axis a Kalman filter and an LQR designed together from the nominal vehicle, the stated sensor, gust and "
+        "motor specs and a start-up identification of the roll/pitch gains: rctfc/control/horizontal_lqg.py) or "
+        "'auto' (default: with tuning=auto and the default preset, 'lqg' where gusts are stated and the velocity "
+        "is measured, rule R6 in rctfc/control/tuning.py; else 'cascade')",
         XY_LAWS,
     )
     lqg_penalty: float = _f(
@@ -272,13 +279,19 @@ class RCTConfig:
                      "sensor_pos_std_m", "sensor_vel_std_m_s",
                      "sensor_vel_estimator_rad_s", "sensor_rate_std_rad_s", "sensor_att_std_rad",
                      "wind_force_std_n", "wind_torque_std_n_m", "lqg_penalty", "vehicle_motor_tau_s",
-                     "room_schedule_rad_s"):
+                     "room_schedule_rad_s", "lqg_gain_id_s", "lqg_gain_id_amp_rad_s2"):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= 1e4):
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 <= x <= 10000)")
         if not (math.isfinite(self.att_soft_start_scale) and 0.0 < self.att_soft_start_scale <= 1.0):
             raise InputError(f"rct: option att_soft_start_scale = {self.att_soft_start_scale!r} invalid "
                              "(allowed: 0 < x <= 1; 1 = off)")
+        if not (math.isfinite(self.lqg_gain_id_freq_rad_s) and 5.0 <= self.lqg_gain_id_freq_rad_s <= 100.0):
+            raise InputError(f"rct: option lqg_gain_id_freq_rad_s = {self.lqg_gain_id_freq_rad_s!r} invalid "
+                             "(allowed: 5 <= x <= 100 rad/s)")
+        if self.lqg_gain_id_s > 0.0 and self.lqg_gain_id_s < 1.0:
+            raise InputError(f"rct: option lqg_gain_id_s = {self.lqg_gain_id_s!r} invalid (allowed: 0 = off, or "
+                             ">= 1 s: the estimate needs several dither periods after its 0.25 s settle)")
         if not (math.isfinite(self.room_schedule_floor) and 0.0 < self.room_schedule_floor <= 1.0):
             raise InputError(f"rct: option room_schedule_floor = {self.room_schedule_floor!r} invalid "
                              "(allowed: 0 < x <= 1)")

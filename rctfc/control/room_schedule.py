@@ -46,6 +46,10 @@ class RoomSchedule:
         self.w_rad_s = float(w_rad_s)
         self._a = 1.0 - math.exp(-self.w_rad_s * self._dt)
 
+    def room_ratio(self) -> float:
+        """The room at the hover estimate h over the nominal vehicle's (unclamped; w^2 units, (H2)'s)."""
+        return float(min(self.h - self._lo, self._hi - self.h) / self._room_n)
+
     def set_floor(self, k_min: float) -> None:
         if not 0.0 < k_min <= 1.0:
             raise ValueError(f"room schedule floor must be in (0, 1], got {k_min!r}")

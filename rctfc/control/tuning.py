@@ -40,9 +40,15 @@ paper_mocap keep the defaults; paper_noisy gets R1-R3 with R4's g_p budget; gust
 noise) R1 with the estimate off, and R5 (x/y k_p 4 -> 2.253). PM_MIN_DEG was chosen on gusty's gust and
 noise seeds 0-19 (in-process): k_p 4 loses 5 of 20, 3.06 (24.5 deg) 2, and 1.5-2.5 (31-27 deg) none;
 over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
+  (R6, round 9) xy_law 'auto' (the default) becomes 'lqg' where gusts are stated (wind_force_std_n > 0), the
+       velocity is measured, the attitude loop runs offboard, the RCT is on and lqg_gain_id_s > 0
+       (lqg_applies): the horizontal LQG designed for the identified roll/pitch gains (horizontal_lqg.py,
+       L1-L5). Measured on gusty (docs/rct_controller.md, "Round 9"): 0.029 m against the cascade's 0.052 m
+       on the shipped seed, 0 of 40 in-process gust and noise seeds lost (the cascade 0), median 0.034 m
+       (0.052 m). Elsewhere 'auto' is the cascade (RCTController), also with tuning=fixed.
 An option the caller set to other than its default value is left as set. The stated gust statistics
-and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5; only the opt-in
-xy_law=lqg (horizontal_lqg.py) is designed from them.
+and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5; R6 and the LQG are
+designed from them.
 """
 
 from __future__ import annotations
@@ -107,7 +113,7 @@ def velocity_noise(pos_std_m: float, vel_std_m_s: float, w_e_rad_s: float, rate_
 
 
 def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
-    """The option changes rules R1-R5 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
+    """The option changes rules R1-R6 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
     from rctfc.control.rct_config import RCTConfig
 
     if cfg.tuning != "auto" or cfg.preset != "default":
@@ -141,7 +147,18 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     if kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2:  # R3
         if cfg.rate_err_filter_rad_s == d.rate_err_filter_rad_s:
             out["rate_err_filter_rad_s"] = W_RATE_RAD_S
+    if cfg.xy_law == "auto" and lqg_applies(cfg):  # R6 (else RCTController reads 'auto' as the cascade)
+        out["xy_law"] = "lqg"
     return out
+
+
+def lqg_applies(cfg: Any) -> bool:
+    """(R6) xy_law=auto flies the horizontal LQG with its identification (horizontal_lqg.py, L1-L5) where
+    gusts are stated (wind_force_std_n > 0: the design has something to weigh), the velocity is measured
+    (the filter takes its noise as white), the attitude loop runs offboard, the RCT is on and the
+    identification is on; else the cascade."""
+    return (cfg.wind_force_std_n > 0.0 and cfg.sensor_vel_estimator_rad_s == 0.0 and cfg.stages == "all"
+            and cfg.rct_enabled and cfg.lqg_gain_id_s > 0.0)
 
 
 def _r5_gain(k_p: float, k_d: float, w_vel_rad_s: float, w_cmd_rad_s: float, k_att_q: float,
