@@ -79,14 +79,15 @@ def test_check_rejects_bad_specs_with_one_line(tmp_path: Path, capsys, bad: str,
 
 def test_check_tells_the_controller_the_scenarios_data_sheets(tmp_path: Path, capsys) -> None:
     """The spec's controllers are checked as the runs build them: told the base scenario's sensor, gust
-    and motor specs (gusty states gusts, so xy_law=lqg is checked, and refused at the default +-40 %)."""
+    and motor specs (gusty states gusts, so round 8's nominal-design LQG, lqg_gain_id_s=0, is checked, and
+    refused at the default +-40 %)."""
     gusty = SPEC.replace("scenario: paper", "scenario: gusty").replace("control_rate_hz: [1000, 500]",
                                                                         "control_rate_hz: [1000]")
     lqg = "{label: pid, controller: rct, options: {xy_law: lqg, stability_uncertainty: 0.2}}"
     assert main(["sweep", "check", str(_spec(tmp_path, gusty.replace("{label: pid, controller: pid}", lqg)))]) == 0
     capsys.readouterr()
     p = _spec(tmp_path, gusty.replace("{label: pid, controller: pid}", "{label: pid, controller: rct, "
-                                                                      "options: {xy_law: lqg}}"))
+                                                                      "options: {xy_law: lqg, lqg_gain_id_s: 0}}"))
     assert main(["sweep", "check", str(p)]) == 2
     assert "from stability_uncertainty 0.4" in capsys.readouterr().err
 
