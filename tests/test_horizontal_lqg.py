@@ -149,8 +149,16 @@ def test_the_lqg_flies_where_gusts_are_stated_and_is_checked():
     assert make_controller("rct", sc.nominal, 1000, **told, lqg_gain_id_s=0.0).lqg is None  # R6 needs it
     no_wind = {k: v for k, v in told.items() if not k.startswith("wind_")}
     assert make_controller("rct", sc.nominal, 1000, **no_wind).lqg is None
+    # the cascade's check covers the channels it flies: with the identification x/y too (the take-off, L4)
+    fast = {"g_p": (3000.0, 3000.0, 50.0), "on_unstable": "warn"}
+    with pytest.warns(RuntimeWarning, match="discretised loop unstable"):
+        flown = {i.channel for i in make_controller("rct", sc.nominal, 1000, **told, **fast).stability_issues}
+    assert "g_p[x]" in flown
     # round 8's nominal design (no identification) is checked at construction over the stated uncertainty
     nominal = {**told, "xy_law": "lqg", "lqg_gain_id_s": 0.0}
+    flown = {i.channel for i in make_controller("rct", sc.nominal, 1000, **nominal, **fast,
+                                                 stability_uncertainty=0.2).stability_issues}
+    assert flown == set()  # the LQG flies x/y from the release: the cascade's check judges z and yaw only
     with pytest.raises(InputError, match="unstable over the true/nominal roll/pitch gain 0.257..3.27"):
         make_controller("rct", sc.nominal, 1000, **nominal)
     c = make_controller("rct", sc.nominal, 1000, **nominal, stability_uncertainty=0.2)

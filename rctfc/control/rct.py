@@ -139,7 +139,9 @@ class RCTController:
         given, else input_gain_range(channel, cfg.stability_uncertainty); delay from both delay options."""
         pkp, pkd = cfg.position_gains()
         akp, akd = cfg.attitude_gains()
-        axes = "z" if cfg.xy_law == "lqg" else "xyz"  # the LQG replaces the x/y and roll/pitch channels
+        # the LQG replaces the x/y and roll/pitch channels, from the release on, unless the cascade flies the
+        # identification first (L4)
+        axes = "z" if cfg.xy_law == "lqg" and cfg.lqg_gain_id_s == 0.0 else "xyz"
         chans = [(f"g_p[{a}]", cfg.g_p[i], pkp[i], pkd[i]) for i, a in enumerate("xyz") if a in axes]
         if cfg.stages == "all":  # with 'position' the autopilot's attitude loop replaces eqs 28-31
             chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz") if a in axes]
