@@ -202,7 +202,7 @@ def test_batch_matches_scalar_room_schedule() -> None:
     gusty = load_scenario("gusty")
     ground = [gusty, replace(gusty, true=gusty.true.scaled(mass_kg=0.55))]
     traj_g = load_trajectory(Path(__file__).resolve().parents[1] / "mission" / "gusty_sine.yaml")
-    options_g = stated_options(gusty.sensors, gusty.disturbance, gusty.motor_tau_s)
+    options_g = {**stated_options(gusty.sensors, gusty.disturbance, gusty.motor_tau_s), "xy_law": "cascade"}
     for i, ref, batch_g, diff, _k in _fly_both(ground, [31, 32], "rct", options_g, traj_g):
         assert diff < TOL_M, f"ground vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
         assert bool(batch_g.crash_code[i]) == bool(ref.crashed)

@@ -55,12 +55,12 @@ def test_identified_design_scales_each_axis_and_is_checked() -> None:
     sc = load_scenario("gusty")
     c = make_controller("rct", sc.nominal, 1000, **stated_options(sc.sensors, sc.disturbance, sc.motor_tau_s))
     mx, my = c.lqg.models
-    (nx, ny), issues, rho = identified_design((mx, my), (0.7, 1.2), 1.3)
+    (nx, ny), issues, rho, _designs = identified_design((mx, my), (0.7, 1.2), 1.3)
     assert nx.authority_rad_s2 == pytest.approx(mx.authority_rad_s2 * 1.2 * 1.3)  # x flown by pitch
     assert ny.authority_rad_s2 == pytest.approx(my.authority_rad_s2 * 0.7 * 1.3)  # y by roll
     assert issues == [] and rho == (0.7, 1.2) and ID_MARGIN == 1.25
     with pytest.warns(RuntimeWarning, match="the cascade flies on"):  # (L5): an unstable design is not flown
-        c._engage_lqg(((nx, ny), ["axis x at x0.80"], rho))
+        c._engage_lqg(((nx, ny), ["axis x at x0.80"], rho, _designs))
     assert not c._lqg_engaged and "0.70 / 1.20" in c.lqg_engage_issue
 
 
@@ -95,3 +95,35 @@ def test_the_shipped_gusty_flight_meets_its_targets() -> None:
     assert not out["failed"], out["reason"]
     assert out["rms_norm_m"] <= 0.03 and out["saturated_pct"] <= 1.0
     assert out["cmd_step_rms"] <= 2.0 * off["cmd_step_rms"]
+
+
+def test_identification_options_refused_in_one_line() -> None:
+    sc = load_scenario("gusty")
+    told = stated_options(sc.sensors, sc.disturbance, sc.motor_tau_s)
+    from rctfc.errors import InputError
+
+    with pytest.raises(InputError, match="lqg_gain_id_amp_rad_s2 = 0.0 invalid with lqg_gain_id_s > 0"):
+        make_controller("rct", sc.nominal, 1000, **told, lqg_gain_id_amp_rad_s2=0.0)
+    with pytest.raises(InputError, match="lqg_gain_id_freq_rad_s = 20 invalid at 25 Hz"):
+        make_controller("rct", sc.nominal, 25, **told)
+
+
+def test_a_failed_or_invalid_identification_leaves_the_cascade() -> None:
+    from concurrent.futures import Future
+
+    sc = load_scenario("gusty")
+    c = make_controller("rct", sc.nominal, 1000, **stated_options(sc.sensors, sc.disturbance, sc.motor_tau_s))
+    failed: Future = Future()
+    failed.set_exception(ValueError("singular"))
+    c._lqg_job = failed
+    with pytest.warns(RuntimeWarning, match="identified design failed"):
+        c._collect_lqg()
+    assert not c._lqg_engaged and c._lqg_job is None
+    job = identified_design(c.lqg.models, (0.7, 1.1), 1.2)
+    c.gain_id.valid = False  # e.g. the mixer clipped the whole window
+    with pytest.warns(RuntimeWarning, match="saw too little of its dither"):
+        c._engage_lqg(job)
+    assert not c._lqg_engaged
+    c.gain_id.valid = True
+    c._engage_lqg(job)
+    assert c._lqg_engaged and c.lqg.models == job[0]

@@ -22,10 +22,12 @@ class PerVehicleRCT:
     def __init__(self, controllers: list[Any]) -> None:
         self.controllers = controllers
         self.n = len(controllers)
+        self.stopped = np.zeros(self.n, dtype=bool)  # a controller that raised: that vehicle gets no more commands
 
     def reset(self) -> None:
         for c in self.controllers:
             c.reset()
+        self.stopped[:] = False
 
     def set_landed(self, landed: np.ndarray | bool) -> None:
         flags = np.broadcast_to(np.asarray(landed, dtype=bool), (self.n,))
@@ -41,11 +43,12 @@ class PerVehicleRCT:
         rows = np.stack((*pos, *vel, *q, *omega))  # (13, N)
         for i, c in enumerate(self.controllers):
             s = rows[:, i].tolist()
-            if not all(math.isfinite(x) for x in s):  # a crashed vehicle: no news, no command
+            if self.stopped[i] or not all(math.isfinite(x) for x in s):  # a crashed vehicle: no command
                 continue
             try:
                 out = c.update(VehicleState(0.0, tuple(s[0:3]), tuple(s[3:6]), tuple(s[6:10]), tuple(s[10:13])), ref)
-            except (ArithmeticError, ValueError):  # a state past the model (a crash in progress)
+            except (ArithmeticError, ValueError):  # a state past the model (a crash in progress): stop it
+                self.stopped[i] = True
                 continue
             cmd[:, i] = out.rotor_cmd
             sat[i] = out.saturated

@@ -17,7 +17,11 @@ the same band-pass at w_d (a biquad, zeta 0.5), and
 
 over the window after its first settle_s. The band-pass keeps the disturbance, the reference and a
 gyro bias out; the same filter on both sides makes (I2) exact for w' = rho lag(x) + d whatever the
-filter's own discretisation. Until the window has closed, rho reads 1.
+filter's own discretisation, as far as d has nothing in the band that correlates with x (in closed loop
+the command answers d and noise: the estimate reads within 4 % in the shipped flights, not exactly).
+Until the window has closed, rho reads 1. valid: the window saw at least a quarter of the dither's
+expected band-passed energy and rho is inside its clamps (else the caller keeps its nominal model).
+Not modelled: a transport delay between command and rate (a bias of about cos(w_d delay)).
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ import math
 
 
 class InputGainID:
-    """update(t_s, w_x, w_y, x_x, x_y) once per cycle -> (dither_x, dither_y) for the next command."""
+    """update(w_x, w_y, x_x, x_y) once per cycle -> (dither_x, dither_y) to add to this cycle's command."""
 
     def __init__(self, rate_hz: float, window_s: float, amp_rad_s2: float, freq_rad_s: float,
                  motor_tau_s: float, settle_s: float = 0.5, rho_min: float = 0.25, rho_max: float = 4.0) -> None:
@@ -34,6 +38,7 @@ class InputGainID:
         self.window_s, self.amp, self.w_d = float(window_s), float(amp_rad_s2), float(freq_rad_s)
         self.settle_s, self.rho_min, self.rho_max = float(settle_s), float(rho_min), float(rho_max)
         self._lag_a = 1.0 - math.exp(-dt / motor_tau_s) if motor_tau_s > 0.0 else 1.0
+        self._tau = max(float(motor_tau_s), 0.0)
         # biquad band-pass at w_d (bilinear with prewarping), zeta 0.5
         w = 2.0 / dt * math.tan(self.w_d * dt / 2.0)
         k = 2.0 / dt
@@ -50,6 +55,7 @@ class InputGainID:
 
     def reset(self) -> None:
         self.rho = [1.0, 1.0]
+        self.valid = False
         self.done = not self.enabled
         self._n = 0
         self._lag = [0.0, 0.0]
@@ -93,8 +99,12 @@ class InputGainID:
                 self._sxy[i] += bm * bw
                 self._sxx[i] += bm * bm
         if t >= self.window_s:  # (I2)
-            self.rho = [min(max(sxy / sxx, self.rho_min), self.rho_max) if sxx > 0.0 else 1.0
-                        for sxy, sxx in zip(self._sxy, self._sxx, strict=True)]
+            raw = [sxy / sxx if sxx > 0.0 else 1.0 for sxy, sxx in zip(self._sxy, self._sxx, strict=True)]
+            self.rho = [min(max(r, self.rho_min), self.rho_max) for r in raw]
+            lag = 1.0 / math.hypot(1.0, self.w_d * self._tau)  # the motor lag's gain at w_d
+            expected = 0.5 * (self.amp * lag / self.w_d) ** 2 * (self.window_s - self.settle_s) / self._dt
+            self.valid = all(sxx >= 0.25 * expected for sxx in self._sxx) and all(
+                self.rho_min < r < self.rho_max for r in raw)
             self.done = True
             return 0.0, 0.0
         ph = self.w_d * t

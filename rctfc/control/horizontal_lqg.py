@@ -18,14 +18,17 @@ can know: the nominal vehicle, the stated sensor noise (sensor_* options), the s
   (L3) the estimator is fed the applied command (after the mixer's clipping), as the RCT filters are;
   (L4) with lqg_gain_id_s > 0 (default 2 s) the cascade flies the take-off and a short identification of
        the true/nominal roll and pitch input gains (gain_id.py, I1-I2); the design then takes the
-       identified authority (rho x the rotor room the true hover leaves, room_schedule.py) per axis, and
-       the command is scaled by the identified gain (identified_design);
-  (L5) that design engages only if its law and fallback are stable for a true gain within x0.8..1.25
-       (ID_MARGIN) of the identified one; else the cascade flies on (RCTController.lqg_engage_issue).
+       identified authority (rho x the rotor room the true hover leaves, room_schedule.py's estimate; 1
+       with room_schedule_rad_s = 0) per axis, and the command is scaled by the identified gain
+       (identified_design);
+  (L5) that design engages only if the identification is valid (enough dither seen, the gain inside its
+       clamps) and its law and fallback are stable for a true gain within x0.8..1.25 (ID_MARGIN) of the
+       identified one; else the cascade flies on (RCTController.lqg_engage_issue).
 The default where gusts are stated (tuning=auto's R6, xy_law='auto'; docs/rct_controller.md "Round 9"): on
 gusty, with L4-L5, 0.029 m against the cascade's 0.052 m on the shipped seed (in-process; 0.030-0.031 m
 through the real processes), 0.26 % of the cycles saturated, chatter 0.54x RCT off, and 0 of 40 gust and
-noise seeds lost (the cascade 1 of the sweep's 40). Round 8's nominal design (lqg_gain_id_s = 0) lost 3
+noise seeds lost (the cascade: 0 of 40 in-process, 1 of the sweep's 40). Round 8's nominal design
+(lqg_gain_id_s = 0) lost 3
 of those 40, and its loop is stable for a true/nominal roll/pitch gain from about 0.47 to about 33 only
 (without delay), so RCTController refuses it at the default +-40 % (0.26..3.27); the identified design
 is checked where it flies (L5) instead. The gust model is zero-mean and the law has no integral action: a
@@ -82,7 +85,7 @@ def nominal_models(nominal: VehicleParams, rate_hz: float, *, pos_std_m: float, 
     return out[0], out[1]
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=256)
 def design(m: AxisModel, penalty: float,
            fallback_factor: float = FALLBACK_FACTOR) -> tuple[DiscreteLQG, np.ndarray, float]:
     """(the law at its penalty, the fallback's K, the penalty used); penalty 0 = (L1). Cached: the models
@@ -97,22 +100,23 @@ IDENTIFIED_FALLBACK_FACTOR = 30.0  # (L2) for an identified design (gusty, 40 se
 
 
 def identified_design(models: tuple[AxisModel, AxisModel], rho_roll_pitch: tuple[float, float], room_ratio: float,
-                      penalty: float = 0.0) -> tuple[tuple[AxisModel, AxisModel], list[str], tuple[float, float]]:
+                      penalty: float = 0.0) -> tuple[tuple[AxisModel, AxisModel], list[str], tuple[float, float], list]:
     """(L4) The axis models with the identified authority: rho (true/nominal roll or pitch gain,
     gain_id.py) x room_ratio (the rotor room at the true hover over the nominal's, room_schedule.py) x the
     nominal authority; x is flown by pitch, y by roll. The command is then in true angular acceleration
     (eq 29's model at the identified gain). (L5) Each axis's law and fallback checked over ID_MARGIN.
-    Returns (models, the unstable (axis, rho) found, rho)."""
+    Returns (models, the unstable (axis, rho) found, rho, the designs for HorizontalLQG.set_models)."""
     rho_roll, rho_pitch = rho_roll_pitch
     new = (replace(models[0], authority_rad_s2=models[0].authority_rad_s2 * rho_pitch * room_ratio),
            replace(models[1], authority_rad_s2=models[1].authority_rad_s2 * rho_roll * room_ratio))
     rhos = np.geomspace(1.0 / ID_MARGIN, ID_MARGIN, 9)
-    issues = []
+    issues, designs = [], []
     for axis, m in zip("xy", new, strict=True):
-        _, k_lo, lam = design(m, penalty, IDENTIFIED_FALLBACK_FACTOR)
+        designs.append(design(m, penalty, IDENTIFIED_FALLBACK_FACTOR))
+        _, k_lo, lam = designs[-1]
         bad = sorted(set(unstable_gains(m, lam, rhos)) | set(unstable_gains(m, lam, rhos, k_lo[None, :])))
         issues += [f"axis {axis} at x{r:.2f}" for r in bad]
-    return new, issues, (float(rho_roll), float(rho_pitch))
+    return new, issues, (float(rho_roll), float(rho_pitch)), designs
 
 
 class HorizontalLQG:
@@ -125,10 +129,11 @@ class HorizontalLQG:
         self.reset()
 
     def set_models(self, models: tuple[AxisModel, AxisModel], penalty: float = 0.0,
-                   fallback_factor: float = FALLBACK_FACTOR) -> None:
-        """The law and the estimator from these models (design cached); the caller resets the estimates."""
+                   fallback_factor: float = FALLBACK_FACTOR, designs: list | None = None) -> None:
+        """The law and the estimator from these models (design cached, or given: identified_design's); the
+        caller resets the estimates."""
         self.models, self.penalty_option = models, penalty
-        d = [design(m, penalty, fallback_factor) for m in models]
+        d = designs if designs is not None else [design(m, penalty, fallback_factor) for m in models]
         self.laws = (d[0][0], d[1][0])
         self.fallback_k = (d[0][1], d[1][1])
         self.penalties = (d[0][2], d[1][2])

@@ -18,6 +18,7 @@ rates with a feed-forward w_b^r), which stays stable after steps and tilts; the 
 from __future__ import annotations
 
 import math
+import threading
 import warnings
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import replace
@@ -70,6 +71,10 @@ class RCTController:
             cfg = replace(cfg, **self.auto_tuned)
         if cfg.xy_law == "auto":  # R6 did not pick the LQG (or tuning=fixed, another preset): the cascade
             cfg = replace(cfg, xy_law="cascade")
+        if cfg.xy_law == "lqg" and cfg.lqg_gain_id_s > 0.0 and cfg.lqg_gain_id_freq_rad_s > 0.5 * rate:
+            raise InputError(f"rct: option lqg_gain_id_freq_rad_s = {cfg.lqg_gain_id_freq_rad_s:g} invalid at "
+                             f"{rate:g} Hz (allowed: <= {0.5 * rate:g} rad/s, half the control rate in rad/s, for "
+                             "the band-pass to hold)")
         self.config = cfg
         self.nominal = nominal
         self.rate_hz = rate
@@ -257,18 +262,33 @@ class RCTController:
                 **({"lqg_gain_id_rho_roll": self.gain_id.rho[0], "lqg_gain_id_rho_pitch": self.gain_id.rho[1],
                     "lqg_engaged": float(self._lqg_engaged)} if self.gain_id.enabled else {})}
 
+    def _collect_lqg(self) -> None:
+        """The design job's result (it blocks if the design is not done: a fixed cycle, deterministic); a
+        failed design leaves the cascade flying, with the reason."""
+        job, self._lqg_job = self._lqg_job, None
+        try:
+            result = job.result()
+        except Exception as e:  # noqa: BLE001 (numpy's LinAlgError, a pool shut down): never into the loop
+            self.lqg_engage_issue = (f"xy_law=lqg: the identified design failed ({type(e).__name__}: {e}); "
+                                     "the cascade flies on")
+            warnings.warn(self.lqg_engage_issue, RuntimeWarning, stacklevel=3)
+            return
+        self._engage_lqg(result)
+
     def _engage_lqg(self, job: tuple) -> None:
-        """(L5) The identified design, if its loop is stable over the identification's error: the LQG flies
-        from this cycle (fresh estimates), with eq (29)'s model at the identified gain; else the cascade."""
-        models, issues, (rho_roll, rho_pitch) = job
-        self._lqg_job = None
+        """(L5) The identified design, if the identification is valid and the design's loop is stable over
+        the identification's error: the LQG flies from the next cycle (fresh estimates), with eq (29)'s model
+        at the identified gain; else the cascade flies on."""
+        models, issues, (rho_roll, rho_pitch), designs = job
+        if not self.gain_id.valid:
+            issues = ["the identification saw too little of its dither or read a gain at its clamp"] + issues
         if issues:
             self.lqg_engage_issue = ("xy_law=lqg: the design for the identified roll/pitch gain "
                                      f"{rho_roll:.2f} / {rho_pitch:.2f} is unstable within x{1 / ID_MARGIN:.2f}.."
                                      f"{ID_MARGIN:.2f} of it ({', '.join(issues[:4])}); the cascade flies on")
             warnings.warn(self.lqg_engage_issue, RuntimeWarning, stacklevel=3)
             return
-        self.lqg.set_models(models, self.config.lqg_penalty, IDENTIFIED_FALLBACK_FACTOR)
+        self.lqg.set_models(models, self.config.lqg_penalty, IDENTIFIED_FALLBACK_FACTOR, designs)
         self.lqg.reset()
         self.attitude.set_input_gain_scale(rho_roll, rho_pitch)
         self._lqg_engaged = True
@@ -326,7 +346,7 @@ class RCTController:
         elif self._lqg_job is not None and not self._held:
             self._lqg_wait -= 1
             if self._lqg_wait <= 0:
-                self._engage_lqg(self._lqg_job.result())
+                self._collect_lqg()
         mix = self.mixer
         c = mix.update(u1, u2, u3, u4)
         ua = mix.applied
@@ -355,6 +375,7 @@ class RCTController:
 
 LQG_DESIGN_WAIT_S = 0.2  # (L5) the design runs beside the loop; the LQG engages this long after the window
 _DESIGNER: ThreadPoolExecutor | None = None
+_DESIGNER_LOCK = threading.Lock()
 
 
 def _identified_lqg_job(lqg: HorizontalLQG, rho: list[float], room_ratio: float, cfg: RCTConfig) -> Future:
@@ -362,9 +383,16 @@ def _identified_lqg_job(lqg: HorizontalLQG, rho: list[float], room_ratio: float,
     about 50 ms); the controller collects it LQG_DESIGN_WAIT_S later, at a fixed cycle, so a lockstep flight
     stays deterministic."""
     global _DESIGNER
-    if _DESIGNER is None:
-        _DESIGNER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rctfc-lqg-design")
-    return _DESIGNER.submit(identified_design, lqg.models, (rho[0], rho[1]), room_ratio, cfg.lqg_penalty)
+    with _DESIGNER_LOCK:
+        if _DESIGNER is None:
+            _DESIGNER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rctfc-lqg-design")
+        designer = _DESIGNER
+    try:
+        return designer.submit(identified_design, lqg.models, (rho[0], rho[1]), room_ratio, cfg.lqg_penalty)
+    except RuntimeError as e:  # the pool is shut down (interpreter exit): the collection reports it
+        failed: Future = Future()
+        failed.set_exception(e)
+        return failed
 
 
 def _lag_s(w_rad_s: float) -> float:

@@ -291,7 +291,10 @@ class RCTConfig:
                              "(allowed: 5 <= x <= 100 rad/s)")
         if self.lqg_gain_id_s > 0.0 and self.lqg_gain_id_s < 1.0:
             raise InputError(f"rct: option lqg_gain_id_s = {self.lqg_gain_id_s!r} invalid (allowed: 0 = off, or "
-                             ">= 1 s: the estimate needs several dither periods after its 0.25 s settle)")
+                             ">= 1 s: the estimate needs several dither periods after its 0.5 s settle)")
+        if self.lqg_gain_id_s > 0.0 and not self.lqg_gain_id_amp_rad_s2 > 0.0:
+            raise InputError(f"rct: option lqg_gain_id_amp_rad_s2 = {self.lqg_gain_id_amp_rad_s2!r} invalid with "
+                             "lqg_gain_id_s > 0 (allowed: > 0; lqg_gain_id_s = 0 turns the identification off)")
         if not (math.isfinite(self.room_schedule_floor) and 0.0 < self.room_schedule_floor <= 1.0):
             raise InputError(f"rct: option room_schedule_floor = {self.room_schedule_floor!r} invalid "
                              "(allowed: 0 < x <= 1)")

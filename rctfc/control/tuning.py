@@ -44,8 +44,8 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
        velocity is measured, the attitude loop runs offboard, the RCT is on and lqg_gain_id_s > 0
        (lqg_applies): the horizontal LQG designed for the identified roll/pitch gains (horizontal_lqg.py,
        L1-L5). Measured on gusty (docs/rct_controller.md, "Round 9"): 0.029 m against the cascade's 0.052 m
-       on the shipped seed, 0 of 40 in-process gust and noise seeds lost (the cascade 0), median 0.034 m
-       (0.052 m). Elsewhere 'auto' is the cascade (RCTController), also with tuning=fixed.
+       on the shipped seed, 0 of 40 in-process gust and noise seeds lost (the cascade 0; of the sweep's 40,
+       1), median 0.034 m (0.052 m). Elsewhere 'auto' is the cascade (RCTController), also with tuning=fixed.
 An option the caller set to other than its default value is left as set. The stated gust statistics
 and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5; R6 and the LQG are
 designed from them.
