@@ -478,12 +478,8 @@ class BatchRCT:
         rs.update(u1_applied)
         if np.any(held):
             rs.h, rs.k = np.where(held, h0, rs.h), np.where(held, k0, rs.k)
-        k = rs.k
-        (pkp, pkd), (akp, akd) = self.pos_gains, self.att_gains
-        self.p_kp, self.p_kd = (k * k * pkp[0], k * k * pkp[1], pkp[2]), (k * pkd[0], k * pkd[1], pkd[2])
-        akp, akd = RoomSchedule.scale(akp, akd, k)
-        ss = self.soft_start
-        self.a_kp, self.a_kd = ss.scale_gains(akp, akd) if ss.enabled and ss.k < 1.0 else (akp, akd)
+        self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, rs.k)
+        self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, rs.k, self.soft_start)
 
     # ------------------------------------------------------------------------------------- update
     def update(self, pos: tuple, vel: tuple, q: tuple, omega: tuple, ref: RefSample) -> tuple:
@@ -503,9 +499,7 @@ class BatchRCT:
         ss = self.soft_start
         if ss.enabled and ss.k < 1.0:  # rctfc/control/soft_start.py (S1, S2)
             ss.update()
-            k = self.room.k
-            self.a_kp, self.a_kd = ss.scale_gains(
-                *(self.att_gains if np.all(k == 1.0) else RoomSchedule.scale(*self.att_gains, k)))
+            self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, self.room.k, ss)
         u2, u3, u4 = self._attitude(q, omega, q_r, w_r, w_r_dot)
         if self.lqg is not None:  # held vehicles fly the attitude loop's torques (RCTController.update)
             wx_dot, wy_dot = self.lqg.command(q_raw, omega, pos, vel, ref, self.lqg_fresh)

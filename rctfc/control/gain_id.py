@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import math
 
+from rctfc.control.state_filter import lowpass_gain
+
 
 class InputGainID:
     """update(w_x, w_y, x_x, x_y) once per cycle -> (dither_x, dither_y) to add to this cycle's command."""
@@ -37,7 +39,7 @@ class InputGainID:
         self._dt = dt = 1.0 / float(rate_hz)
         self.window_s, self.amp, self.w_d = float(window_s), float(amp_rad_s2), float(freq_rad_s)
         self.settle_s, self.rho_min, self.rho_max = float(settle_s), float(rho_min), float(rho_max)
-        self._lag_a = 1.0 - math.exp(-dt / motor_tau_s) if motor_tau_s > 0.0 else 1.0
+        self._lag_a = lowpass_gain(1.0 / motor_tau_s, rate_hz) if motor_tau_s > 0.0 else 1.0
         self._tau = max(float(motor_tau_s), 0.0)
         # biquad band-pass at w_d (bilinear with prewarping), zeta 0.5
         w = 2.0 / dt * math.tan(self.w_d * dt / 2.0)
@@ -46,7 +48,7 @@ class InputGainID:
         a0 = k * k + 2.0 * z * w * k + w * w
         self._b = (2.0 * z * w * k / a0, 0.0, -2.0 * z * w * k / a0)
         self._a = (2.0 * (w * w - k * k) / a0, (k * k - 2.0 * z * w * k + w * w) / a0)
-        self._hp_a = 1.0 - math.exp(-0.25 * self.w_d * dt)  # first-order high-pass at w_d / 4 before it
+        self._hp_a = lowpass_gain(0.25 * self.w_d, rate_hz)  # first-order high-pass at w_d / 4 before it
         self.reset()
 
     @property

@@ -28,12 +28,12 @@ The default where gusts are stated (tuning=auto's R6, xy_law='auto'; docs/rct_co
 gusty, with L4-L5, 0.029 m against the cascade's 0.052 m on the shipped seed (in-process; 0.030-0.031 m
 through the real processes), 0.26 % of the cycles saturated, chatter 0.54x RCT off, and 0 of 40 gust and
 noise seeds lost (the cascade: 0 of 40 in-process, 1 of the sweep's 40). Round 8's nominal design
-(lqg_gain_id_s = 0) lost 3
-of those 40, and its loop is stable for a true/nominal roll/pitch gain from about 0.47 to about 33 only
-(without delay), so RCTController refuses it at the default +-40 % (0.26..3.27); the identified design
-is checked where it flies (L5) instead. The gust model is zero-mean and the law has no integral action: a
-steady wind leaves a small steady error (gusty's 0.5 N mean: about 8 mm). It needs stated gusts
-(wind_force_std_n > 0): without them the penalty search reaches its floor (a near-deadbeat law).
+(lqg_gain_id_s = 0) lost 3 of those 40, and its loop is stable for a true/nominal roll/pitch gain from
+about 0.47 to about 33 only (without delay), so RCTController refuses it at the default +-40 %
+(0.26..3.27); the identified design is checked where it flies (L5) instead. The gust model is zero-mean
+and the law has no integral action: a steady wind leaves a small steady error (gusty's 0.5 N mean: about
+8 mm). It needs stated gusts (wind_force_std_n > 0): without them the penalty search reaches its floor (a
+near-deadbeat law).
 
 Geometry (NED): th = the horizontal part of the thrust direction -R e3 (small angles: x by -pitch, y by
 roll), th' = -(w_y R e1 - w_x R e2)_xy exactly; the commanded th'' maps back to body angular accelerations
@@ -88,8 +88,8 @@ def nominal_models(nominal: VehicleParams, rate_hz: float, *, pos_std_m: float, 
 @lru_cache(maxsize=256)
 def design(m: AxisModel, penalty: float,
            fallback_factor: float = FALLBACK_FACTOR) -> tuple[DiscreteLQG, np.ndarray, float]:
-    """(the law at its penalty, the fallback's K, the penalty used); penalty 0 = (L1). Cached: the models
-    are frozen, and a sweep builds one controller per cell."""
+    """(the law at its penalty, the fallback's K at fallback_factor x the penalty, the penalty used); penalty
+    0 = (L1). Cached: the models are frozen, and a sweep builds one controller per cell."""
     lam = penalty if penalty > 0.0 else penalty_for_share(m, SAT_SHARE_PER_AXIS)
     k_fallback = lqg_gains(m, fallback_factor * lam, FALLBACK_Q_V_S2)[0][0]
     return discrete_lqg(m, lam, 1.0 / m.rate_hz), k_fallback, lam

@@ -283,9 +283,10 @@ class RCTController:
         if not self.gain_id.valid:
             issues = ["the identification saw too little of its dither or read a gain at its clamp"] + issues
         if issues:
-            self.lqg_engage_issue = ("xy_law=lqg: the design for the identified roll/pitch gain "
-                                     f"{rho_roll:.2f} / {rho_pitch:.2f} is unstable within x{1 / ID_MARGIN:.2f}.."
-                                     f"{ID_MARGIN:.2f} of it ({', '.join(issues[:4])}); the cascade flies on")
+            self.lqg_engage_issue = (f"xy_law=lqg: the LQG for the identified roll/pitch gain {rho_roll:.2f} / "
+                                     f"{rho_pitch:.2f} is not flown ({', '.join(issues[:4])}; its design must be "
+                                     f"stable within x{1 / ID_MARGIN:.2f}..{ID_MARGIN:.2f} of it); the cascade "
+                                     "flies on")
             warnings.warn(self.lqg_engage_issue, RuntimeWarning, stacklevel=3)
             return
         self.lqg.set_models(models, self.config.lqg_penalty, IDENTIFIED_FALLBACK_FACTOR, designs)
@@ -300,11 +301,8 @@ class RCTController:
         k = rs.update_one(u1_applied)
         if k == k_old:
             return
-        (pkp, pkd), (akp, akd) = self._pos_gains, self._att_gains
-        self.position.set_gains((k * k * pkp[0], k * k * pkp[1], pkp[2]), (k * pkd[0], k * pkd[1], pkd[2]))
-        akp, akd = RoomSchedule.scale(akp, akd, k)
-        ss = self.soft_start
-        self.attitude.set_gains(*(ss.scale_gains(akp, akd) if ss.enabled and ss.k < 1.0 else (akp, akd)))
+        self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, k))
+        self.attitude.set_gains(*RoomSchedule.attitude_gains(*self._att_gains, k, self.soft_start))
 
     # ----------------------------------------------------------------------------------- update
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
@@ -327,8 +325,7 @@ class RCTController:
         ss = self.soft_start
         if ss.enabled and ss.k < 1.0:
             ss.update()
-            gains = self._att_gains if self.room.k == 1.0 else RoomSchedule.scale(*self._att_gains, self.room.k)
-            att.set_gains(*ss.scale_gains(*gains))
+            att.set_gains(*RoomSchedule.attitude_gains(*self._att_gains, self.room.k, ss))
         u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
         lqg = self.lqg if self.lqg is not None and not self._held and self._lqg_engaged else None
         if lqg is not None:  # on the unfiltered state: its Kalman filter does the filtering

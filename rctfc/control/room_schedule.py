@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from rctfc.control.soft_start import SoftStart
+from rctfc.control.state_filter import lowpass_gain
 from rctfc.vehicle import VehicleParams
 
 
@@ -34,17 +36,16 @@ class RoomSchedule:
         self._lo, self._hi = nominal.w2_min, nominal.w2_max
         self.h_nominal = nominal.mass_kg * nominal.g_m_s2 / (4.0 * nominal.k_fw_n_s2)
         self._room_n = min(self.h_nominal - self._lo, self._hi - self.h_nominal)
-        self._dt = 1.0 / float(rate_hz)
+        self._rate_hz = float(rate_hz)
         self.set_bandwidth(w_rad_s)
         self.set_floor(k_min)
         self.reset()
 
     def set_bandwidth(self, w_rad_s: float) -> None:
         """w_h (rad/s) of (H1); 0 = off (k stays 1)."""
-        if not (math.isfinite(w_rad_s) and w_rad_s >= 0.0):
-            raise ValueError(f"room schedule bandwidth must be >= 0 rad/s, got {w_rad_s!r}")
+        a = lowpass_gain(w_rad_s, self._rate_hz)  # checks w >= 0
         self.w_rad_s = float(w_rad_s)
-        self._a = 1.0 - math.exp(-self.w_rad_s * self._dt)
+        self._a = a if self.w_rad_s > 0.0 else 0.0
 
     def room_ratio(self) -> float:
         """The room at the hover estimate h over the nominal vehicle's (unclamped; w^2 units, (H2)'s)."""
@@ -81,3 +82,13 @@ class RoomSchedule:
     def scale(k_p: tuple, k_d: tuple, k: Any) -> tuple[tuple, tuple]:
         """(H3): poles (s + w0)^2 -> (s + k w0)^2 per axis."""
         return tuple(k * k * x for x in k_p), tuple(k * x for x in k_d)
+
+    @staticmethod
+    def position_gains(k_p: tuple, k_d: tuple, k: Any) -> tuple[tuple, tuple]:
+        """(H3) on the x/y position gains (x, y scaled, z as given)."""
+        return (k * k * k_p[0], k * k * k_p[1], k_p[2]), (k * k_d[0], k * k_d[1], k_d[2])
+
+    @staticmethod
+    def attitude_gains(k_p: tuple, k_d: tuple, k: Any, soft_start: SoftStart) -> tuple[tuple, tuple]:
+        """(H3) on the attitude gains, then the soft start's (S2) for its current scale (1 once it is over)."""
+        return soft_start.scale_gains(*RoomSchedule.scale(k_p, k_d, k))
