@@ -178,7 +178,8 @@ def test_batch_ground_hold_matches_the_scalar_one() -> None:
 
 
 def test_batch_matches_scalar_room_schedule() -> None:
-    """The room schedule (rctfc/control/room_schedule.py, H1-H3) per vehicle: two light step-onset plants of
+    """The room schedule (rctfc/control/room_schedule.py, H1-H3) and the saturation backoff
+    (saturation_backoff.py, B1-B2) per vehicle: two light step-onset plants of
     the paper_lag sweep (runs 7 and 32, hovering near w_min: k < 1), the nominal one (k = 1), and a light
     plant taking off from the ground (gusty: the estimate held until its own release)."""
     from rctfc.sweep import runs as sweep_runs
@@ -198,6 +199,7 @@ def test_batch_matches_scalar_room_schedule() -> None:
               physics_rate_hz=1000)
     k = batch.room.k
     assert k[0] < 0.9 and k[1] < 0.9 and k[2] == 1.0
+    assert batch.backoff.s_least[1] < 0.9  # run 32 clips: the saturation backoff (B1-B2) ran in the comparison
 
     gusty = load_scenario("gusty")
     ground = [gusty, replace(gusty, true=gusty.true.scaled(mass_kg=0.55))]

@@ -97,7 +97,7 @@ def test_held_on_the_ground_the_estimate_stays() -> None:
     state = VehicleState(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     ground = make_controller("rct", NOMINAL, 1000, att_soft_start_scale=1.0)
     ground.set_landed(True)
-    air = make_controller("rct", NOMINAL, 1000, att_soft_start_scale=1.0)
+    air = make_controller("rct", NOMINAL, 1000, att_soft_start_scale=1.0, sat_backoff_floor=1.0)  # the room alone
     kp0, kd0 = air.attitude.k_p, air.position.k_d
     for _ in range(1000):
         ground.update(state, below)
@@ -123,12 +123,14 @@ def _sweep_run(name: str, run: int):  # noqa: ANN202
 def test_light_plant_flies_with_the_schedule_and_crashes_without() -> None:
     """paper_lag sweep run 7: hovers at w^2 0.68 x the nominal's room above w_min (k 0.83 after the start)."""
     sc, traj, seed = _sweep_run("mc_step_paper_lag", 7)
-    with_it = fly(sc, "rct", {}, traj, 12.0, seed=seed)
-    without = fly(sc, "rct", {"room_schedule_rad_s": 0.0}, traj, 12.0, seed=seed)
+    alone = {"sat_backoff_floor": 1.0}  # the room schedule alone (the saturation backoff flies it too)
+    with_it = fly(sc, "rct", alone, traj, 12.0, seed=seed)
+    without = fly(sc, "rct", {**alone, "room_schedule_rad_s": 0.0}, traj, 12.0, seed=seed)
     assert without["status"] == "crashed"
     assert with_it["status"] == "ok", with_it["reason"]
     assert with_it["rms_norm_m"] < 0.03 and with_it["saturated_pct"] < 1.0
-    ctrl = make_controller("rct", sc.nominal, 1000, **stated_options(sc.sensors, sc.disturbance, sc.motor_tau_s))
+    ctrl = make_controller("rct", sc.nominal, 1000, **stated_options(sc.sensors, sc.disturbance, sc.motor_tau_s),
+                           **alone)
     run_closed_loop(sc, Float32Link(ctrl), traj, 12.0, seed=seed)
     h = sc.true.mass_kg * sc.true.g_m_s2 / (4 * sc.true.k_fw_n_s2)  # the true hover w^2 per rotor
     lo, h_n = sc.nominal.w2_min, ctrl.room.h_nominal

@@ -21,6 +21,7 @@ from rctfc.control.horizontal_lqg import HorizontalLQG
 from rctfc.control.rct import RCTController
 from rctfc.control.rct_filter import RCTFilter
 from rctfc.control.room_schedule import RoomSchedule
+from rctfc.control.saturation_backoff import SaturationBackoff
 from rctfc.control.soft_start import SoftStart
 from rctfc.errors import InputError
 from rctfc.types import RefSample
@@ -235,6 +236,9 @@ class BatchRCT:
         self.soft_start = SoftStart(scalar.rate_hz, ss.k0, ss.hold_s, ss.ramp_s)
         rs = scalar.room  # (H1-H3) per vehicle
         self.room = RoomSchedule(scalar.nominal, scalar.rate_hz, rs.w_rad_s, rs.k_min)
+        bo = scalar.backoff  # (B1-B2) per vehicle
+        self.backoff = SaturationBackoff(scalar.rate_hz, bo.s_min, bo.drop_s, bo.recover_s)
+        self.scheduled = scalar._scheduled
         self.gyro_ff = ac._gyro_ff
         self.p_lpf, self.p_est = BatchLowPass(pc._e_rate_lpf), BatchRateEstimator(pc._e_rate_est)
         self.a_lpf, self.a_est = BatchLowPass(ac._e_w_lpf), BatchRateEstimator(ac._e_w_est)
@@ -293,7 +297,8 @@ class BatchRCT:
             f.reset()
         self.soft_start.reset()
         self.room.reset()
-        if self.room.enabled:
+        self.backoff.reset()
+        if self.scheduled:
             (self.p_kp, self.p_kd), (self.a_kp, self.a_kd) = self.pos_gains, self.att_gains
         z = np.zeros(self.n)
         self.g_held = self.g_reported.copy()  # rctfc/control/ground_hold.py (G1, G2), per vehicle
@@ -471,15 +476,22 @@ class BatchRCT:
         fy.set_applied(a[1] * u3 + f0[1])
         fz.set_applied(a[2] * u4 + f0[2])
 
-    def _schedule_room(self, u1_applied: Arr, held: Arr) -> None:
-        """RCTController._schedule_room per vehicle: (H1-H2) where not held, (H3) for the next cycle."""
-        rs = self.room
-        h0, k0 = rs.h, rs.k
-        rs.update(u1_applied)
-        if np.any(held):
-            rs.h, rs.k = np.where(held, h0, rs.h), np.where(held, k0, rs.k)
-        self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, rs.k)
-        self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, rs.k, self.soft_start)
+    def _schedule_gains(self, u1_applied: Arr, saturated: Arr, held: Arr) -> None:
+        """RCTController._schedule_gains per vehicle: (H1-H2), (B1) where not held, (H3, B2) for the next cycle."""
+        rs, bo = self.room, self.backoff
+        if rs.enabled:
+            h0, k0 = rs.h, rs.k
+            rs.update(u1_applied)
+            if np.any(held):
+                rs.h, rs.k = np.where(held, h0, rs.h), np.where(held, k0, rs.k)
+        if bo.enabled:
+            s0, least0 = bo.s, bo.s_least
+            bo.update(saturated)
+            if np.any(held):
+                bo.s, bo.s_least = np.where(held, s0, bo.s), np.where(held, least0, bo.s_least)
+        k = rs.k * bo.s
+        self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, k)
+        self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, k, self.soft_start)
 
     # ------------------------------------------------------------------------------------- update
     def update(self, pos: tuple, vel: tuple, q: tuple, omega: tuple, ref: RefSample) -> tuple:
@@ -499,7 +511,7 @@ class BatchRCT:
         ss = self.soft_start
         if ss.enabled and ss.k < 1.0:  # rctfc/control/soft_start.py (S1, S2)
             ss.update()
-            self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, self.room.k, ss)
+            self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, self.room.k * self.backoff.s, ss)
         u2, u3, u4 = self._attitude(q, omega, q_r, w_r, w_r_dot)
         if self.lqg is not None:  # held vehicles fly the attitude loop's torques (RCTController.update)
             wx_dot, wy_dot = self.lqg.command(q_raw, omega, pos, vel, ref, self.lqg_fresh)
@@ -507,8 +519,8 @@ class BatchRCT:
         c, sat, applied = mix(u1, u2, u3, u4, self.w2_min, self.w2_max, self.inv_w2_max, self.prioritized)
         self._position_applied(q, applied[0], self.up1, self.up2)
         self._attitude_applied(applied[1], applied[2], applied[3])
-        if self.room.enabled:
-            self._schedule_room(applied[0], held)
+        if self.scheduled:
+            self._schedule_gains(applied[0], sat, held)
         if self.lqg is not None:
             self.lqg.command_applied(self.a_a[0] * applied[1], self.a_a[1] * applied[2], sat)
             self.lqg_fresh = held  # vehicles held this cycle start afresh at their release

@@ -42,6 +42,7 @@ from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
 from rctfc.control.rct_config import RCTConfig
 from rctfc.control.room_schedule import RoomSchedule
+from rctfc.control.saturation_backoff import SaturationBackoff
 from rctfc.control.soft_start import SoftStart
 from rctfc.control.stability import ChannelIssue, LoopModel, check_channels, input_gain_range
 from rctfc.control.state_filter import AttitudeFilter, LowPass
@@ -103,6 +104,10 @@ class RCTController:
         # off with the RCT off (the paper's comparison, as the soft start) and with the autopilot's attitude loop
         w_room = cfg.room_schedule_rad_s if cfg.stages == "all" and cfg.rct_enabled else 0.0
         self.room = RoomSchedule(nominal, rate, w_room, cfg.room_schedule_floor)
+        # B1-B2, where the room schedule runs: the cascade slows while the rotors clip
+        s_min = cfg.sat_backoff_floor if cfg.stages == "all" and cfg.rct_enabled else 1.0
+        self.backoff = SaturationBackoff(rate, s_min, cfg.sat_backoff_drop_s, cfg.sat_backoff_recover_s)
+        self._scheduled = self.room.enabled or self.backoff.enabled
         # xy_law=lqg: the roll/pitch gain identified at the start, the LQG designed for it (gain_id.py, L4-L5)
         id_s = cfg.lqg_gain_id_s if cfg.xy_law == "lqg" else 0.0
         self.gain_id = InputGainID(rate, id_s, cfg.lqg_gain_id_amp_rad_s2, cfg.lqg_gain_id_freq_rad_s,
@@ -235,6 +240,7 @@ class RCTController:
         self.mixer.reset()
         self.soft_start.reset()
         self.room.reset()
+        self.backoff.reset()
         self.gain_id.reset()
         self._x_applied = (0.0, 0.0)
         if self.gain_id.enabled:  # back to the nominal models until the next identification
@@ -243,7 +249,7 @@ class RCTController:
                 self._lqg_job.cancel()
             self._lqg_job, self._lqg_engaged, self.lqg_engage_issue = None, False, None
             self.lqg.set_models(self._lqg_nominal, self.config.lqg_penalty)
-        if self.room.enabled:
+        if self._scheduled:
             self.position.set_gains(*self._pos_gains)
             self.attitude.set_gains(*self._att_gains)
         if self.lqg is not None:
@@ -259,6 +265,7 @@ class RCTController:
         return {"thrust_ratio_rho": tr.rho, "thrust_estimator_rad_s": tr.w_rad_s,
                 "ground_hold_s": self._held_cycles / self.rate_hz,
                 "room_scale_k": float(self.room.k), "room_hover_w2_rad2_s2": float(self.room.h),
+                "sat_backoff_s_least": float(self.backoff.s_least),
                 **({"lqg_gain_id_rho_roll": self.gain_id.rho[0], "lqg_gain_id_rho_pitch": self.gain_id.rho[1],
                     "lqg_engaged": float(self._lqg_engaged)} if self.gain_id.enabled else {})}
 
@@ -294,11 +301,16 @@ class RCTController:
         self.attitude.set_input_gain_scale(rho_roll, rho_pitch)
         self._lqg_engaged = True
 
-    def _schedule_room(self, u1_applied: float) -> None:
-        """(H1-H3) for the next cycle: x/y position and attitude gains scaled by the room schedule's k."""
-        rs = self.room
-        k_old = rs.k
-        k = rs.update_one(u1_applied)
+    def _schedule_gains(self, u1_applied: float, saturated: bool) -> None:
+        """(H1-H3) and (B1-B2) for the next cycle: x/y position and attitude gains scaled by the room schedule's
+        k times the saturation backoff's s."""
+        rs, bo = self.room, self.backoff
+        k_old = rs.k * bo.s
+        if rs.enabled:
+            rs.update_one(u1_applied)
+        if bo.enabled:
+            bo.update_one(saturated)
+        k = rs.k * bo.s
         if k == k_old:
             return
         self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, k))
@@ -325,7 +337,7 @@ class RCTController:
         ss = self.soft_start
         if ss.enabled and ss.k < 1.0:
             ss.update()
-            att.set_gains(*RoomSchedule.attitude_gains(*self._att_gains, self.room.k, ss))
+            att.set_gains(*RoomSchedule.attitude_gains(*self._att_gains, self.room.k * self.backoff.s, ss))
         u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
         lqg = self.lqg if self.lqg is not None and not self._held and self._lqg_engaged else None
         if lqg is not None:  # on the unfiltered state: its Kalman filter does the filtering
@@ -352,8 +364,8 @@ class RCTController:
         if not gid.done:  # (I2) reads last cycle's applied nominal angular accelerations
             a = att.input_gains
             self._x_applied = (a[0] * ua[1], a[1] * ua[2])
-        if self.room.enabled and not self._held:
-            self._schedule_room(ua[0])
+        if self._scheduled and not self._held:
+            self._schedule_gains(ua[0], mix.saturated)
         if lqg is not None:
             a = att.input_gains
             lqg.command_applied(a[0] * ua[1], a[1] * ua[2], mix.saturated)  # (L3) what the clipped rotors give

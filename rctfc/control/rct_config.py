@@ -36,7 +36,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "acc_ff": False, "vel_err_filter_rad_s": 0.0, "rate_err_filter_rad_s": 0.0, "att_filter_rad_s": 0.0,
         "cmd_filter_rad_s": 0.0, "vel_err_estimator_rad_s": 0.0, "rate_err_estimator_rad_s": 0.0,
         "stability_rho": (0.5, 2.0), "att_soft_start_scale": 1.0, "thrust_estimator_rad_s": 0.0,
-        "room_schedule_rad_s": 0.0,
+        "room_schedule_rad_s": 0.0, "sat_backoff_floor": 1.0,
     },
 }
 
@@ -160,6 +160,12 @@ class RCTConfig:
         "and x/y bandwidths by sqrt(rotor room at hover / the nominal vehicle's), at most 1 "
         "(rctfc/control/room_schedule.py, H1-H3): a plant hovering near a rotor limit flies slower")
     room_schedule_floor: float = _f(0.5, "least bandwidth scale of the room schedule (0 < k_min <= 1)")
+    sat_backoff_floor: float = _f(
+        0.25, "least scale of the saturation backoff (0 < s_min <= 1; 1 = off, paper preset): while the mixer "
+        "clips, the attitude and x/y bandwidths drop towards s_min x the room schedule's, and recover when it does "
+        "not (rctfc/control/saturation_backoff.py, B1-B2); off with the RCT off and with stages=position")
+    sat_backoff_drop_s: float = _f(0.05, "time constant (s, > 0) of the saturation backoff's drop while clipping")
+    sat_backoff_recover_s: float = _f(2.0, "time constant (s, > 0) of the saturation backoff's recovery")
     lqg_gain_id_s: float = _f(
         2.0, "xy_law=lqg: seconds of the start-up dither that identifies the true/nominal roll and pitch input "
         "gains (rctfc/control/gain_id.py, I1-I2) while the cascade flies; the LQG is then designed for them "
@@ -295,9 +301,14 @@ class RCTConfig:
         if self.lqg_gain_id_s > 0.0 and not self.lqg_gain_id_amp_rad_s2 > 0.0:
             raise InputError(f"rct: option lqg_gain_id_amp_rad_s2 = {self.lqg_gain_id_amp_rad_s2!r} invalid with "
                              "lqg_gain_id_s > 0 (allowed: > 0; lqg_gain_id_s = 0 turns the identification off)")
-        if not (math.isfinite(self.room_schedule_floor) and 0.0 < self.room_schedule_floor <= 1.0):
-            raise InputError(f"rct: option room_schedule_floor = {self.room_schedule_floor!r} invalid "
-                             "(allowed: 0 < x <= 1)")
+        for name in ("room_schedule_floor", "sat_backoff_floor"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0.0 < v <= 1.0):
+                raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 < x <= 1)")
+        for name in ("sat_backoff_drop_s", "sat_backoff_recover_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0.0 < v <= 1e4):
+                raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 < x <= 10000 s)")
         if not (math.isfinite(self.ref_rate_tau_s) and self.ref_rate_tau_s > 0.0):
             raise InputError(f"rct: option ref_rate_tau_s = {self.ref_rate_tau_s!r} invalid (allowed: > 0 s)")
         for name in ("wind_force_corr_s", "wind_torque_corr_s"):
