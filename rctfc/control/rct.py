@@ -155,6 +155,11 @@ class RCTController:
         chans = [(f"g_p[{a}]", cfg.g_p[i], pkp[i], pkd[i]) for i, a in enumerate("xyz") if a in axes]
         if cfg.stages == "all":  # with 'position' the autopilot's attitude loop replaces eqs 28-31
             chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz") if a in axes]
+        k_low = RCTController._least_gain_scale(cfg)
+        if k_low < 1.0:  # (H3, B2) the room schedule and the saturation backoff fly these gains down to k_low
+            low = [(f"{n} at bandwidth scale {k_low:g}", g, kp * k_low * k_low, kd * k_low)
+                   for n, g, kp, kd in chans if n[-2] in "xy" or n.startswith("g_tau")]
+            chans += low
         delay = cfg.stability_delay_steps + round(cfg.stability_delay_s * rate)
         fixed = cfg.stability_rho != (0.0, 0.0)
         issues: list[ChannelIssue] = []
@@ -175,6 +180,14 @@ class RCTController:
                 raise InputError(msg)
             warnings.warn(msg, RuntimeWarning, stacklevel=3)
         return issues
+
+    @staticmethod
+    def _least_gain_scale(cfg: RCTConfig) -> float:
+        """The least bandwidth scale k the room schedule (H2) times the saturation backoff (B1) can fly: x/y
+        position gains (k^2 k_p, k k_d), attitude gains likewise (H3, B2); 1 where neither runs."""
+        if not (cfg.stages == "all" and cfg.rct_enabled):
+            return 1.0
+        return (cfg.room_schedule_floor if cfg.room_schedule_rad_s > 0.0 else 1.0) * cfg.sat_backoff_floor
 
     @staticmethod
     def _check_lqg(cfg: RCTConfig, lqg: HorizontalLQG) -> list[str]:

@@ -165,7 +165,8 @@ class RCTConfig:
         "clips, the attitude and x/y bandwidths drop towards s_min x the room schedule's, and recover when it does "
         "not (rctfc/control/saturation_backoff.py, B1-B2); off with the RCT off and with stages=position")
     sat_backoff_drop_s: float = _f(0.05, "time constant (s, > 0) of the saturation backoff's drop while clipping")
-    sat_backoff_recover_s: float = _f(2.0, "time constant (s, > 0) of the saturation backoff's recovery")
+    sat_backoff_recover_s: float = _f(
+        1.0, "time constant (s, > 0) of the saturation backoff's recovery (tuning=auto's R7: 2 s with noisy gyros)")
     lqg_gain_id_s: float = _f(
         2.0, "xy_law=lqg: seconds of the start-up dither that identifies the true/nominal roll and pitch input "
         "gains (rctfc/control/gain_id.py, I1-I2) while the cascade flies; the LQG is then designed for them "
@@ -179,7 +180,7 @@ class RCTConfig:
     tuning: str = _f(
         "auto",
         "'auto' (default): with the default preset, filter bandwidths chosen from the stated sensor specs "
-        "(sensor_* options; rctfc/control/tuning.py, rules R1-R5; exact or mocap-grade sensing changes "
+        "(sensor_* options; rctfc/control/tuning.py, rules R1-R7; exact or mocap-grade sensing changes "
         "nothing); 'fixed': the options exactly as given",
         TUNINGS,
     )

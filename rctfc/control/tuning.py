@@ -46,8 +46,14 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
        L1-L5). Measured on gusty (docs/rct_controller.md, "Round 9"): 0.029 m against the cascade's 0.052 m
        on the shipped seed, 0 of 40 in-process gust and noise seeds lost (the cascade 0; of the sweep's 40,
        1), median 0.034 m (0.052 m). Elsewhere 'auto' is the cascade (RCTController), also with tuning=fixed.
+  (R7, round 10) where R3 applies (the gyro noise through the roll D term clips the rotors of a weak
+       plant now and then), the saturation backoff (saturation_backoff.py, B1) recovers over
+       BACKOFF_RECOVER_NOISY_S instead of sat_backoff_recover_s's 1 s: a fast recovery raises the gains back
+       into the noise that clipped them. Measured on the paper_noisy step-onset Monte Carlo: 1 s loses 2 of
+       its weakest plants (runs 29, 32), 2 s none; 1 s elsewhere (the mocap sweep's worst flown 0.074 m at 2 s,
+       0.035 m at 1 s).
 An option the caller set to other than its default value is left as set. The stated gust statistics
-and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5; R6 and the LQG are
+and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5 and R7; R6 and the LQG are
 designed from them.
 """
 
@@ -65,6 +71,7 @@ W_VEL_RAD_S = 30.0
 ANG_ACC_NOISE_MAX_RAD_S2 = 0.15
 W_RATE_RAD_S = 100.0
 PM_MIN_DEG = 28.0
+BACKOFF_RECOVER_NOISY_S = 2.0
 
 
 def xy_phase_margin_deg(k_p: float, k_d: float, w_vel_rad_s: float, w_cmd_rad_s: float,
@@ -113,7 +120,7 @@ def velocity_noise(pos_std_m: float, vel_std_m_s: float, w_e_rad_s: float, rate_
 
 
 def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
-    """The option changes rules R1-R6 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
+    """The option changes rules R1-R7 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
     from rctfc.control.rct_config import RCTConfig
 
     if cfg.tuning != "auto" or cfg.preset != "default":
@@ -147,6 +154,8 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     if kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2:  # R3
         if cfg.rate_err_filter_rad_s == d.rate_err_filter_rad_s:
             out["rate_err_filter_rad_s"] = W_RATE_RAD_S
+        if cfg.sat_backoff_recover_s == d.sat_backoff_recover_s:  # R7
+            out["sat_backoff_recover_s"] = BACKOFF_RECOVER_NOISY_S
     if cfg.xy_law == "auto" and lqg_applies(cfg):  # R6 (else RCTController reads 'auto' as the cascade)
         out["xy_law"] = "lqg"
     return out
