@@ -42,6 +42,7 @@ def test_paper_preset_and_rct_off_have_no_soft_start() -> None:
 def _light_plant_saturation(**options) -> float:
     d = draw(19, 0)
     sc = perturbed_scenario(load_scenario("paper"), d, "step")
+    options = {"sat_backoff_floor": 1.0, **options}  # the soft start alone (the saturation backoff rescues it too)
     ctrl = Float32Link(make_controller("rct", sc.nominal, 1000, **options))
     res = run_closed_loop(sc, ctrl, load_trajectory(ROOT / "mission" / "paper_sine.yaml"), 5.0,
                           seed=d["plant_seed"])
@@ -52,3 +53,5 @@ def _light_plant_saturation(**options) -> float:
 def test_light_plant_leaves_saturation_after_the_soft_start() -> None:
     assert _light_plant_saturation() < 0.02
     assert _light_plant_saturation(att_soft_start_scale=1.0) > 0.5  # without it: the rotors at a limit
+    # the saturation backoff (saturation_backoff.py) alone also takes it out of saturation
+    assert _light_plant_saturation(att_soft_start_scale=1.0, sat_backoff_floor=0.25) < 0.02

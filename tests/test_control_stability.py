@@ -131,7 +131,8 @@ def test_accepted_rates_are_monotonic_with_the_g_t_bound():
 def test_delay_boundary_of_the_check_holds_in_the_nonlinear_loop():
     """Default gains, input gain 1 (the paper scenario's roll/pitch): the check accepts 24 ms of round-trip
     delay and refuses 28 ms; flown with that actuator delay the nonlinear loop is quiet at 24 ms and
-    saturates in a limit cycle at 28 ms (measured: 0 % / 63 % of the cycles)."""
+    saturates in a limit cycle at 28 ms (measured: 0 % / 63 % of the cycles). The gains are held (no saturation
+    backoff, which lowers them in that limit cycle: 28 ms then saturates 2.4 % of the cycles)."""
     import dataclasses
 
     from rctfc.closed_loop import SineReference, run_closed_loop
@@ -144,7 +145,10 @@ def test_delay_boundary_of_the_check_holds_in_the_nonlinear_loop():
     sat = {}
     for d in (0.024, 0.028):
         sc = dataclasses.replace(paper, actuator_delay_s=d)
-        r = run_closed_loop(sc, make_controller("rct", paper.nominal, 1000.0), SineReference(duration_s=12.0), 12.0)
-        assert r.crashed is None
-        sat[d] = float(np.mean(r.saturated[r.t >= 6.0]))
-    assert sat[0.024] < 0.01 and sat[0.028] > 0.3
+        for floor in (1.0, 0.25):
+            r = run_closed_loop(sc, make_controller("rct", paper.nominal, 1000.0, sat_backoff_floor=floor),
+                                SineReference(duration_s=12.0), 12.0)
+            assert r.crashed is None
+            sat[d, floor] = float(np.mean(r.saturated[r.t >= 6.0]))
+    assert sat[0.024, 1.0] < 0.01 and sat[0.028, 1.0] > 0.3
+    assert sat[0.024, 0.25] < 0.01 and sat[0.028, 0.25] < 0.05  # the backoff leaves the limit cycle

@@ -104,3 +104,21 @@ def test_weakest_monte_carlo_plant_flies_with_it_and_crashes_without() -> None:
     run_closed_loop(sc, Float32Link(ctrl), traj, 12.0, seed=d["seed"])
     assert ctrl.backoff.s_least < 0.8  # it did back off
     assert ctrl.estimates()["sat_backoff_s_least"] == ctrl.backoff.s_least
+
+
+def test_stability_check_covers_the_least_bandwidth_scale() -> None:
+    """The cascade's check (stability.py) covers the gains the room schedule (floor 0.5) and the backoff
+    (floor 0.25) fly, down to 0.125 x: at 20 ms of stated delay both scales are reported; with neither running,
+    only the gains as given."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        both = make_controller("rct", NOMINAL, 1000, stability_delay_s=0.02, on_unstable="warn")
+        fixed = make_controller("rct", NOMINAL, 1000, stability_delay_s=0.02, on_unstable="warn",
+                                sat_backoff_floor=1.0, room_schedule_rad_s=0.0)
+    scaled = [i.channel for i in both.stability_issues if "at bandwidth scale 0.125" in i.channel]
+    assert "g_tau[x] at bandwidth scale 0.125" in scaled and "g_p[x] at bandwidth scale 0.125" in scaled
+    assert not any("scale" in i.channel for i in fixed.stability_issues)
+    assert {i.channel for i in fixed.stability_issues} <= {i.channel for i in both.stability_issues}
+    assert make_controller("rct", NOMINAL, 1000).stability_issues == []  # no delay: every scale is stable
