@@ -55,13 +55,28 @@ def test_true_state_errors_beside_the_measured_ones(gusty_flight):
     est = summary["controller_estimates"]
     assert (est["thrust_ratio_rho"], est["thrust_estimator_rad_s"]) == (1.0, 0.0)
     # the ground hold (rctfc/control/ground_hold.py) from the mission's first cycle (a ground start) until the
-    # lift-off: this take-off stands 0.71 s (in-process), then climbs the 3 cm of G2 or the simulator's
-    # EXTENDED_SYS_STATE says in air (measured 1.02 s)
-    assert 0.6 < est["ground_hold_s"] < 2.5, est
+    # lift-off: the node asks for EXTENDED_SYS_STATE at 50 Hz (OffboardNode.request_land_detector), so the hold
+    # ends within a message period of the plant's contact, as in-process (measured 0.961 s against 0.956 s;
+    # at the stream's default 1 Hz the 3 cm climb of G2 ended it, 1.02 s)
+    assert abs(est["ground_hold_s"] - _in_process_ground_hold_s()) <= 0.03, est
     # the room schedule (rctfc/control/room_schedule.py): gusty's heavier plant hovers with more room than
     # the nominal vehicle, so its bandwidths stay; the hover estimate reads the true plant's w^2, not nominal
     assert est["room_scale_k"] == 1.0
     assert 1.1 * 377_000 < est["room_hover_w2_rad2_s2"] < 1.6 * 377_000, est
+
+
+def _in_process_ground_hold_s() -> float:
+    """The same take-off in-process, where the land detector is the plant's contact every cycle."""
+    from rctfc.closed_loop import run_closed_loop
+    from rctfc.control import make_controller
+    from rctfc.control.tuning import stated_options
+    from rctfc.study.common import Float32Link, load_trajectory
+    from sim.scenario import load_scenario
+
+    sc = load_scenario("gusty")
+    ctrl = make_controller("rct", sc.nominal, 1000, **stated_options(sc.sensors, sc.disturbance, sc.motor_tau_s))
+    run_closed_loop(sc, Float32Link(ctrl), load_trajectory(ROOT / "mission" / "hover.yaml"), 2.0, seed=7)
+    return ctrl.estimates()["ground_hold_s"]
 
 
 def test_truth_stream_has_one_row_per_control_step(gusty_flight):

@@ -10,9 +10,10 @@ the attitude lags its reference, and the x/y loop around it diverges. The mixer 
     s_k = s_(k-1) + a_r (1 - s_(k-1))       else,                           a_r = 1 - exp(-dt / T_r)
     k = k_room s: attitude (K_p, K_d) -> (k^2 K_p, k K_d), x/y position (k_p, k_d) -> (k^2 k_p, k k_d)  (B2)
 
-(B1) drops fast (T_d 0.05 s) and recovers slowly (T_r 2 s): at a clipped share d of the cycles s settles
-where d (s - s_min) / T_d = (1 - d) (1 - s) / T_r, about 0.86 at d = 1 % and 0.6 at 5 % (s_min 0.25), so
-it regulates the clipping rather than switching on it. (B2) shares room_schedule.py's (H3): both loops
+(B1) drops fast (T_d 0.05 s) and recovers slowly (T_r 1 s; 2 s where tuning=auto's R7 applies, noisy
+gyros): at a clipped share d of the cycles s settles where d (s - s_min) / T_d = (1 - d) (1 - s) / T_r,
+about 0.87 at d = 1 % and 0.62 at 5 % (s_min 0.25, T_r 1 s), so it regulates the clipping rather than
+switching on it. (B2) shares room_schedule.py's (H3): both loops
 slow together, their bandwidth ratio kept. s = 1 while nothing clips: a vehicle that never saturates flies
 its gains unchanged. Works on floats (update_one, the scalar hot path) and numpy arrays (update) alike.
 """

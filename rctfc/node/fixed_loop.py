@@ -101,6 +101,7 @@ class FixedRateLoop:
             result = self.node.command(MAV_CMD_SET_MESSAGE_INTERVAL, float(msg_id), 1e6 / hz)
             if result != 0:
                 self._say(f"SET_MESSAGE_INTERVAL {msg_id} at {hz:g} Hz refused (MAV_RESULT {result})", warn=True)
+        self.node.request_land_detector()  # a ground start: the land detector at 50 Hz (OffboardNode)
 
     def _send_timesync(self, now_ns: int) -> None:
         self._ts1_sent.add(now_ns)

@@ -48,6 +48,11 @@ from rctfc.types import RefSample, VehicleState
 COMP_ONBOARD_COMPUTER = 191
 MSG_ATTITUDE_QUATERNION = 31
 MSG_LOCAL_POSITION_NED = 32
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MSG_EXTENDED_SYS_STATE = 245
+# on a ground start the RCT's ground hold ends at the land detector's IN_AIR (ground_hold.py, G2): asked at this
+# rate (SET_MESSAGE_INTERVAL) instead of the stream's 1-5 Hz, the hold ends within 20 ms of the lift-off
+LAND_DETECTOR_RATE_HZ = 50.0
 MAV_TYPE_ONBOARD_CONTROLLER = 18
 MAV_AUTOPILOT_INVALID = 8
 PX4_MAIN_OFFBOARD = 6
@@ -103,6 +108,7 @@ class OffboardNode:
         self.armed = False
         self.mode: tuple[int, int] = (0, 0)
         self.landed: bool | None = None  # from EXTENDED_SYS_STATE; unknown until the first one
+        self._land_rate_asked = self._land_rate_set = False  # request_land_detector
         self.t_start_s: float | None = None
         self.t_rel_s = 0.0
         self.cycles = 0
@@ -201,6 +207,24 @@ class OffboardNode:
         if time.monotonic() - self._last_fresh > self.cfg.lost_s:
             raise LinkError(f"no state from the vehicle for {self.cfg.lost_s:g} s before OFFBOARD")
 
+    def request_land_detector(self) -> None:
+        """On a ground start with a controller that holds on the ground (the RCT's ground hold): EXTENDED_SYS_STATE
+        at LAND_DETECTOR_RATE_HZ (MAV_CMD_SET_MESSAGE_INTERVAL), so that the hold ends within 1/50 s of the
+        detector's IN_AIR rather than up to a message period later or at the 3 cm measured climb (G2; gusty
+        through the processes: the hold 0.968 -> 0.681 s, 0.0318 -> 0.0291 m). Once per flight; finish() asks
+        for the default rate again. A refusal is one warning line: the climb still ends the hold."""
+        if self._land_rate_asked or not (self.cfg.ground_start and self._set_landed is not None):
+            return
+        self._land_rate_asked = True
+        result = self.command(MAV_CMD_SET_MESSAGE_INTERVAL, float(MSG_EXTENDED_SYS_STATE), 1e6 / LAND_DETECTOR_RATE_HZ)
+        if result == 0:
+            self._land_rate_set = True
+            return
+        text = (f"SET_MESSAGE_INTERVAL EXTENDED_SYS_STATE at {LAND_DETECTOR_RATE_HZ:g} Hz refused (MAV_RESULT "
+                f"{result}): the ground hold ends at the stream's own rate or after a 3 cm climb")
+        self.events.append(text)
+        print(f"rctfc control: warning: {text}", file=sys.stderr, flush=True)
+
     def arm_and_offboard(self, arm: bool = True) -> None:
         """Wait for the state; arm (only if `arm`; otherwise wait for the pilot to arm); stream setpoints; switch
         to the offboard mode (retried while DENIED). The mission clock starts there."""
@@ -212,6 +236,7 @@ class OffboardNode:
                 raise LinkError(f"no state (ATTITUDE_QUATERNION + LOCAL_POSITION_NED) from the vehicle within "
                                 f"{self.cfg.lost_s:g} s")
             self.pump(0.05)
+        self.request_land_detector()
         if not arm:
             self.wait_armed()
             result = 0
@@ -492,6 +517,13 @@ class OffboardNode:
             except OSError as e:
                 self.handover = f"link error while handing over: {e}"
             self.events.append(f"hand-over: {self.handover}")
+        if self.link is not None and self._land_rate_set:  # the land detector's stream back to its default rate
+            try:
+                self.link.send(self.link.mav.command_long_encode(
+                    self.target_system, 1, MAV_CMD_SET_MESSAGE_INTERVAL, 0, float(MSG_EXTENDED_SYS_STATE), 0.0,
+                    0, 0, 0, 0, 0))
+            except OSError:
+                pass
         summary = self.summary()
         if self.log is not None:
             self.log.close({**self.cfg.run_info, "rctfc_version": __version__, "summary": summary})
