@@ -321,7 +321,7 @@ class RCTController:
         k_old = rs.k * bo.s
         if rs.enabled:
             rs.update_one(u1_applied)
-        if bo.enabled:
+        if bo.enabled and (saturated or bo.s < 1.0):  # at s = 1 without clipping (B1) leaves s at 1 exactly
             bo.update_one(saturated)
         k = rs.k * bo.s
         if k == k_old:
