@@ -17,7 +17,8 @@ its land detector says landed for the same reason.
          releasing it on the ground; a non-finite height is skipped); a detector still reporting landed
          after that does not start it again (only a new report of landed after one of in air does).
 The vertical compensator keeps running: it supplies the thrust the nominal model lacks and lifts the
-vehicle off.
+vehicle off. On a ground start the node asks for the detector (EXTENDED_SYS_STATE) at 50 Hz
+(OffboardNode.request_land_detector), so the report, not the climb, normally ends the hold.
 """
 
 from __future__ import annotations

@@ -25,9 +25,9 @@ can know: the nominal vehicle, the stated sensor noise (sensor_* options), the s
        clamps) and its law and fallback are stable for a true gain within x0.8..1.25 (ID_MARGIN) of the
        identified one; else the cascade flies on (RCTController.lqg_engage_issue).
 The default where gusts are stated (tuning=auto's R6, xy_law='auto'; docs/rct_controller.md "Round 9"): on
-gusty, with L4-L5, 0.029 m against the cascade's 0.052 m on the shipped seed (in-process; 0.030-0.031 m
-through the real processes), 0.26 % of the cycles saturated, chatter 0.54x RCT off, and 0 of 40 gust and
-noise seeds lost (the cascade: 0 of 40 in-process, 1 of the sweep's 40). Round 8's nominal design
+gusty, with L4-L5, 0.029 m against the cascade's 0.052 m on the shipped seed (in-process and, since round 10,
+through the real processes), 0.25 % of the cycles saturated, chatter 0.54x RCT off, and 0 of 40 gust and
+noise seeds lost (round 9's cascade: 0 of 40 in-process, 1 of the sweep's 40). Round 8's nominal design
 (lqg_gain_id_s = 0) lost 3 of those 40, and its loop is stable for a true/nominal roll/pitch gain from
 about 0.47 to about 33 only (without delay), so RCTController refuses it at the default +-40 %
 (0.26..3.27); the identified design is checked where it flies (L5) instead. The gust model is zero-mean
