@@ -40,6 +40,8 @@ def test_paper_noisy_specs_lower_the_velocity_path_and_filter_the_gyro():
     assert set(c.auto_tuned) == {"vel_err_filter_rad_s", "cmd_filter_rad_s", "g_p", "rate_err_filter_rad_s",
                                  "sat_backoff_recover_s"}
     assert c.backoff.recover_s == 2.0  # R7, with R3
+    assert "sat_backoff_recover_s" not in make_controller("rct", sc.nominal, 1000, **specs,
+                                                          sat_backoff_floor=1.0).auto_tuned  # R7: no backoff
     g = c.config.g_p
     assert 5.0 <= g[0] == g[1] < 20.0 and g[2] == 50.0  # R2: in proportion to the in-band noise
     assert c.position.thrust_ratio.w_rad_s == 1.0  # R4: the estimate stays on, and R2 budgets for it

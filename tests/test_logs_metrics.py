@@ -98,6 +98,33 @@ def test_tlog_is_stamped_in_sim_time_for_a_lockstep_flight(gusty_flight):
     assert abs((s1 - s0) - (b1 - b0) * 1e-3) < 1e-3, (s1 - s0, (b1 - b0) * 1e-3)
 
 
+def _commands(tlog: Path) -> list[tuple]:
+    """(type, command, param1, param2, result) of every COMMAND_LONG and COMMAND_ACK in a .tlog, in order."""
+    log = mavutil.mavlink_connection(str(tlog), dialect="common")
+    out = []
+    while (m := log.recv_match(type=["COMMAND_LONG", "COMMAND_ACK"])) is not None:
+        out.append((m.get_type(), m.command, getattr(m, "param1", None), getattr(m, "param2", None),
+                    getattr(m, "result", None)))
+    return out
+
+
+def test_ground_start_asks_for_the_land_detector_at_50_hz_and_back(gusty_flight, tmp_path):
+    """OffboardNode.request_land_detector: a ground start with the RCT asks EXTENDED_SYS_STATE (245) at 50 Hz
+    (SET_MESSAGE_INTERVAL, 511; 20000 us) before it arms, acked, and its default rate (0) at the end; an air
+    start asks nothing."""
+    cmds = _commands(gusty_flight[0] / "flight.tlog")
+    ask = cmds.index(("COMMAND_LONG", 511, 245.0, 20000.0, None))
+    assert ("COMMAND_ACK", 511, None, None, 0) in cmds[ask:]
+    assert ask < cmds.index(("COMMAND_LONG", 400, 1.0, 0.0, None))  # before the arming
+    assert cmds[-1][:4] == ("COMMAND_LONG", 511, 245.0, 0.0)
+    r = subprocess.run([sys.executable, "-m", "rctfc", "fly", "mission/paper_sine.yaml", "--scenario", "paper",
+                        "--duration", "1", "--metrics-from", "0", "--log-dir", str(tmp_path)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=240, env=ENV)
+    assert r.returncode == 0, r.stdout + r.stderr
+    air = _commands(only_flight(tmp_path) / "flight.tlog")
+    assert air and not any(c[1] == 511 for c in air), air
+
+
 def test_compare_works_from_any_folder(tmp_path):
     r = subprocess.run([sys.executable, "-m", "rctfc", "compare", "--duration", "1", "--metrics-from", "0",
                         "--no-plots", "--out", "cmp"], cwd=tmp_path, capture_output=True, text=True,

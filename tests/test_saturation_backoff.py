@@ -64,10 +64,11 @@ def test_float_path_equals_array_path() -> None:
 
 def test_where_it_runs_and_refusals() -> None:
     assert make_controller("rct", NOMINAL, 1000).backoff.enabled
-    for off in ({"preset": "paper"}, {"rct_enabled": False}, {"sat_backoff_floor": 1.0}):
+    for off in ({"preset": "paper"}, {"rct_enabled": False}, {"sat_backoff_floor": 1.0}, {"stages": "position"}):
         assert not make_controller("rct", NOMINAL, 1000, **off).backoff.enabled, off
     for bad in ({"sat_backoff_floor": 0.0}, {"sat_backoff_floor": 1.5}, {"sat_backoff_drop_s": 0.0},
-                {"sat_backoff_recover_s": -1.0}, {"sat_backoff_recover_s": float("nan")}):
+                {"sat_backoff_recover_s": -1.0}, {"sat_backoff_recover_s": float("nan")},
+                {"sat_backoff_drop_s": 1e-310}, {"sat_backoff_recover_s": float("inf")}):
         with pytest.raises(InputError, match=next(iter(bad))):
             make_controller("rct", NOMINAL, 1000, **bad)
 
@@ -117,8 +118,32 @@ def test_stability_check_covers_the_least_bandwidth_scale() -> None:
         both = make_controller("rct", NOMINAL, 1000, stability_delay_s=0.02, on_unstable="warn")
         fixed = make_controller("rct", NOMINAL, 1000, stability_delay_s=0.02, on_unstable="warn",
                                 sat_backoff_floor=1.0, room_schedule_rad_s=0.0)
-    scaled = [i.channel for i in both.stability_issues if "at bandwidth scale 0.125" in i.channel]
-    assert "g_tau[x] at bandwidth scale 0.125" in scaled and "g_p[x] at bandwidth scale 0.125" in scaled
-    assert not any("scale" in i.channel for i in fixed.stability_issues)
+    low = " (gains x0.125: room_schedule_floor x sat_backoff_floor; or raise those)"
+    scaled = [i.channel for i in both.stability_issues if i.channel.endswith(low)]
+    assert f"g_tau[x]{low}" in scaled and f"g_p[x]{low}" in scaled
+    assert not any("gains x" in i.channel for i in fixed.stability_issues)
     assert {i.channel for i in fixed.stability_issues} <= {i.channel for i in both.stability_issues}
     assert make_controller("rct", NOMINAL, 1000).stability_issues == []  # no delay: every scale is stable
+
+
+def test_batch_schedule_holds_the_backoff_of_held_vehicles() -> None:
+    """BatchRCT._schedule_gains against three scalar controllers, with cycles that are held and clipped at once:
+    a held vehicle keeps its s (the scalar controller does not schedule while held)."""
+    from rctfc.batch import make_batch_controller
+
+    batch = make_batch_controller("rct", NOMINAL, 1000, 3, att_soft_start_scale=1.0)
+    one = [make_controller("rct", NOMINAL, 1000, att_soft_start_scale=1.0) for _ in range(3)]
+    rng = np.random.default_rng(5)
+    h = one[0].room.h_nominal
+    for _ in range(3000):
+        u1 = 4.0 * h * rng.uniform(0.3, 1.2, 3)
+        sat, held = rng.random(3) < 0.3, rng.random(3) < 0.2
+        batch._schedule_gains(u1, sat, held)
+        for i, c in enumerate(one):
+            if not held[i]:
+                c._schedule_gains(float(u1[i]), bool(sat[i]))
+    assert np.array_equal(batch.backoff.s, [c.backoff.s for c in one])
+    assert np.array_equal(batch.backoff.s_least, [c.backoff.s_least for c in one])
+    assert np.allclose(batch.a_kp[0], [c.attitude.k_p[0] for c in one], rtol=1e-12, atol=0.0)
+    assert np.allclose(batch.p_kd[0], [c.position.k_d[0] for c in one], rtol=1e-12, atol=0.0)
+    assert max(batch.backoff.s) < 1.0

@@ -157,7 +157,8 @@ class RCTController:
             chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz") if a in axes]
         k_low = RCTController._least_gain_scale(cfg)
         if k_low < 1.0:  # (H3, B2) the room schedule and the saturation backoff fly these gains down to k_low
-            low = [(f"{n} at bandwidth scale {k_low:g}", g, kp * k_low * k_low, kd * k_low)
+            low = [(f"{n} (gains x{k_low:g}: room_schedule_floor x sat_backoff_floor; or raise those)", g,
+                    kp * k_low * k_low, kd * k_low)
                    for n, g, kp, kd in chans if n[-2] in "xy" or n.startswith("g_tau")]
             chans += low
         delay = cfg.stability_delay_steps + round(cfg.stability_delay_s * rate)
@@ -184,7 +185,9 @@ class RCTController:
     @staticmethod
     def _least_gain_scale(cfg: RCTConfig) -> float:
         """The least bandwidth scale k the room schedule (H2) times the saturation backoff (B1) can fly: x/y
-        position gains (k^2 k_p, k k_d), attitude gains likewise (H3, B2); 1 where neither runs."""
+        position gains (k^2 k_p, k k_d), attitude gains likewise (H3, B2); 1 where neither runs. The soft start's
+        attitude scale on top (0.5 for its first 1.5 s, ramped to 1 by 2.5 s) is not in it: with the default
+        gains the check's loop is no less stable at 0.0625x than at 0.125x (scanned over 0-40 samples of delay)."""
         if not (cfg.stages == "all" and cfg.rct_enabled):
             return 1.0
         return (cfg.room_schedule_floor if cfg.room_schedule_rad_s > 0.0 else 1.0) * cfg.sat_backoff_floor
@@ -321,7 +324,9 @@ class RCTController:
         k_old = rs.k * bo.s
         if rs.enabled:
             rs.update_one(u1_applied)
-        if bo.enabled and (saturated or bo.s < 1.0):  # at s = 1 without clipping (B1) leaves s at 1 exactly
+        # at s = 1 without clipping (B1) leaves s at 1 exactly; after a clip the recovery's rounding settles s a
+        # few 1e-14 below 1, so the skip holds until the first clip
+        if bo.enabled and (saturated or bo.s < 1.0):
             bo.update_one(saturated)
         k = rs.k * bo.s
         if k == k_old:

@@ -164,9 +164,10 @@ class RCTConfig:
         0.25, "least scale of the saturation backoff (0 < s_min <= 1; 1 = off, paper preset): while the mixer "
         "clips, the attitude and x/y bandwidths drop towards s_min x the room schedule's, and recover when it does "
         "not (rctfc/control/saturation_backoff.py, B1-B2); off with the RCT off and with stages=position")
-    sat_backoff_drop_s: float = _f(0.05, "time constant (s, > 0) of the saturation backoff's drop while clipping")
+    sat_backoff_drop_s: float = _f(0.05, "time constant (s, 0.0001-10000) of the saturation backoff's drop")
     sat_backoff_recover_s: float = _f(
-        1.0, "time constant (s, > 0) of the saturation backoff's recovery (tuning=auto's R7: 2 s with noisy gyros)")
+        1.0, "time constant (s, 0.0001-10000) of the saturation backoff's recovery (tuning=auto's R7: 2 s with "
+        "noisy gyros)")
     lqg_gain_id_s: float = _f(
         2.0, "xy_law=lqg: seconds of the start-up dither that identifies the true/nominal roll and pitch input "
         "gains (rctfc/control/gain_id.py, I1-I2) while the cascade flies; the LQG is then designed for them "
@@ -308,8 +309,8 @@ class RCTConfig:
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 < x <= 1)")
         for name in ("sat_backoff_drop_s", "sat_backoff_recover_s"):
             v = getattr(self, name)
-            if not (math.isfinite(v) and 0.0 < v <= 1e4):
-                raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 < x <= 10000 s)")
+            if not (math.isfinite(v) and 1e-4 <= v <= 1e4):
+                raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0.0001 <= x <= 10000 s)")
         if not (math.isfinite(self.ref_rate_tau_s) and self.ref_rate_tau_s > 0.0):
             raise InputError(f"rct: option ref_rate_tau_s = {self.ref_rate_tau_s!r} invalid (allowed: > 0 s)")
         for name in ("wind_force_corr_s", "wind_torque_corr_s"):

@@ -44,8 +44,9 @@ class SaturationBackoff:
 
     def set_time_constants(self, drop_s: float, recover_s: float) -> None:
         """T_d, T_r (s, > 0) of (B1)."""
-        if not (drop_s > 0.0 and recover_s > 0.0):
-            raise ValueError(f"saturation backoff time constants must be > 0 s, got {drop_s!r}, {recover_s!r}")
+        if not (1e-4 <= drop_s <= 1e4 and 1e-4 <= recover_s <= 1e4):
+            raise ValueError(f"saturation backoff time constants must be in 0.0001..10000 s, got {drop_s!r}, "
+                             f"{recover_s!r}")
         self.drop_s, self.recover_s = float(drop_s), float(recover_s)
         self._a_d = lowpass_gain(1.0 / drop_s, self._rate_hz)
         self._a_r = lowpass_gain(1.0 / recover_s, self._rate_hz)

@@ -103,7 +103,7 @@ def dry_run(cfg, setup, mission, fixed: dict | None, arm: bool, max_time_s: floa
     if fixed:
         would += [f"COMMAND_LONG SET_MESSAGE_INTERVAL {NAMES[k]} at {v:g} Hz" for k, v in want.items()]
         would.append("TIMESYNC requests (4 Hz)")
-    if cfg.ground_start:  # OffboardNode.request_land_detector (with a controller that holds on the ground)
+    if cfg.ground_start and cfg.run_info.get("controller") == "rct":  # OffboardNode.request_land_detector
         would.append("COMMAND_LONG SET_MESSAGE_INTERVAL EXTENDED_SYS_STATE at 50 Hz (a ground start with the RCT: its "
                      "ground hold ends at the land detector's report; the default rate asked back at the end)")
     if profile in ("attitude", "rates") and setup.hover_flag is None:

@@ -108,7 +108,7 @@ class OffboardNode:
         self.armed = False
         self.mode: tuple[int, int] = (0, 0)
         self.landed: bool | None = None  # from EXTENDED_SYS_STATE; unknown until the first one
-        self._land_rate_asked = self._land_rate_set = False  # request_land_detector
+        self._land_rate_asked = False  # request_land_detector
         self.t_start_s: float | None = None
         self.t_rel_s = 0.0
         self.cycles = 0
@@ -212,16 +212,21 @@ class OffboardNode:
         at LAND_DETECTOR_RATE_HZ (MAV_CMD_SET_MESSAGE_INTERVAL), so that the hold ends within 1/50 s of the
         detector's IN_AIR rather than up to a message period later or at the 3 cm measured climb (G2; gusty
         through the processes: the hold 0.968 -> 0.681 s, 0.0318 -> 0.0291 m). Once per flight; finish() asks
-        for the default rate again. A refusal is one warning line: the climb still ends the hold."""
+        for the default rate again (also after a refusal or a lost COMMAND_ACK: asking is harmless). A refusal or
+        no COMMAND_ACK is one warning line: the climb still ends the hold."""
         if self._land_rate_asked or not (self.cfg.ground_start and self._set_landed is not None):
             return
         self._land_rate_asked = True
-        result = self.command(MAV_CMD_SET_MESSAGE_INTERVAL, float(MSG_EXTENDED_SYS_STATE), 1e6 / LAND_DETECTOR_RATE_HZ)
+        try:
+            result = self.command(MAV_CMD_SET_MESSAGE_INTERVAL, float(MSG_EXTENDED_SYS_STATE),
+                                  1e6 / LAND_DETECTOR_RATE_HZ)
+        except LinkError:  # no COMMAND_ACK: the request is an optimisation, the flight goes on
+            result = None
         if result == 0:
-            self._land_rate_set = True
             return
-        text = (f"SET_MESSAGE_INTERVAL EXTENDED_SYS_STATE at {LAND_DETECTOR_RATE_HZ:g} Hz refused (MAV_RESULT "
-                f"{result}): the ground hold ends at the stream's own rate or after a 3 cm climb")
+        why = "no COMMAND_ACK" if result is None else f"refused (MAV_RESULT {result})"
+        text = (f"SET_MESSAGE_INTERVAL EXTENDED_SYS_STATE at {LAND_DETECTOR_RATE_HZ:g} Hz {why}: the ground hold "
+                "ends at the stream's own rate or after a 3 cm climb")
         self.events.append(text)
         print(f"rctfc control: warning: {text}", file=sys.stderr, flush=True)
 
@@ -517,7 +522,7 @@ class OffboardNode:
             except OSError as e:
                 self.handover = f"link error while handing over: {e}"
             self.events.append(f"hand-over: {self.handover}")
-        if self.link is not None and self._land_rate_set:  # the land detector's stream back to its default rate
+        if self.link is not None and self._land_rate_asked:  # the land detector's stream back to its default rate
             try:
                 self.link.send(self.link.mav.command_long_encode(
                     self.target_system, 1, MAV_CMD_SET_MESSAGE_INTERVAL, 0, float(MSG_EXTENDED_SYS_STATE), 0.0,
