@@ -102,10 +102,10 @@ class RCTController:
         self.mixer = Mixer(nominal, cfg.mixer)
         # H1-H3, for the cascade wherever it flies (with xy_law=lqg: the take-off and the identification);
         # off with the RCT off (the paper's comparison, as the soft start) and with the autopilot's attitude loop
-        w_room = cfg.room_schedule_rad_s if cfg.stages == "all" and cfg.rct_enabled else 0.0
+        w_room = cfg.room_schedule_rad_s if cfg.gains_scheduled() else 0.0
         self.room = RoomSchedule(nominal, rate, w_room, cfg.room_schedule_floor)
         # B1-B2, where the room schedule runs: the cascade slows while the rotors clip
-        s_min = cfg.sat_backoff_floor if cfg.stages == "all" and cfg.rct_enabled else 1.0
+        s_min = cfg.sat_backoff_floor if cfg.gains_scheduled() else 1.0
         self.backoff = SaturationBackoff(rate, s_min, cfg.sat_backoff_drop_s, cfg.sat_backoff_recover_s)
         self._scheduled = self.room.enabled or self.backoff.enabled
         # xy_law=lqg: the roll/pitch gain identified at the start, the LQG designed for it (gain_id.py, L4-L5)
@@ -188,7 +188,7 @@ class RCTController:
         position gains (k^2 k_p, k k_d), attitude gains likewise (H3, B2); 1 where neither runs. The soft start's
         attitude scale on top (0.5 for its first 1.5 s, ramped to 1 by 2.5 s) is not in it: with the default
         gains the check's loop is no less stable at 0.0625x than at 0.125x (scanned over 0-40 samples of delay)."""
-        if not (cfg.stages == "all" and cfg.rct_enabled):
+        if not cfg.gains_scheduled():
             return 1.0
         return (cfg.room_schedule_floor if cfg.room_schedule_rad_s > 0.0 else 1.0) * cfg.sat_backoff_floor
 

@@ -254,6 +254,11 @@ class RCTConfig:
             return self.att_kd, self.att_kp
         return self.att_kp, self.att_kd
 
+    def gains_scheduled(self) -> bool:
+        """Whether the room schedule and the saturation backoff may run (room_schedule.py, saturation_backoff.py):
+        with the RCT on (off: the paper's comparison, as the soft start) and the attitude loop offboard."""
+        return self.stages == "all" and self.rct_enabled
+
     # ---------------------------------------------------------------------------------- validation
     @classmethod
     def from_options(cls, base: RCTConfig | None = None, **options: Any) -> RCTConfig:

@@ -154,7 +154,7 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     if kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2:  # R3
         if cfg.rate_err_filter_rad_s == d.rate_err_filter_rad_s:
             out["rate_err_filter_rad_s"] = W_RATE_RAD_S
-        backoff_runs = cfg.sat_backoff_floor < 1.0 and cfg.rct_enabled and cfg.stages == "all"
+        backoff_runs = cfg.sat_backoff_floor < 1.0 and cfg.gains_scheduled()
         if backoff_runs and cfg.sat_backoff_recover_s == d.sat_backoff_recover_s:  # R7
             out["sat_backoff_recover_s"] = BACKOFF_RECOVER_NOISY_S
     if cfg.xy_law == "auto" and lqg_applies(cfg):  # R6 (else RCTController reads 'auto' as the cascade)
