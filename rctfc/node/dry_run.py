@@ -16,6 +16,7 @@ from rctfc.errors import InputError, LinkError
 from rctfc.link import open_link
 from rctfc.node.fixed_loop import WARN_RATE_FRACTION, requested_rates
 from rctfc.node.modes import check_profile, decode, modes_for
+from rctfc.node.offboard import LAND_DETECTOR_RATE_HZ
 from rctfc.node.vehicle_info import (
     HOVER_PARAMS,
     PreflightError,
@@ -104,8 +105,9 @@ def dry_run(cfg, setup, mission, fixed: dict | None, arm: bool, max_time_s: floa
         would += [f"COMMAND_LONG SET_MESSAGE_INTERVAL {NAMES[k]} at {v:g} Hz" for k, v in want.items()]
         would.append("TIMESYNC requests (4 Hz)")
     if cfg.ground_start and cfg.run_info.get("controller") == "rct":  # OffboardNode.request_land_detector
-        would.append("COMMAND_LONG SET_MESSAGE_INTERVAL EXTENDED_SYS_STATE at 50 Hz (a ground start with the RCT: its "
-                     "ground hold ends at the land detector's report; the default rate asked back at the end)")
+        would.append(f"COMMAND_LONG SET_MESSAGE_INTERVAL EXTENDED_SYS_STATE at {LAND_DETECTOR_RATE_HZ:g} Hz (a ground "
+                     "start with the RCT: its ground hold ends at the land detector's report; the default rate "
+                     "asked back at the end)")
     if profile in ("attitude", "rates") and setup.hover_flag is None:
         would.append(f"PARAM_REQUEST_READ {hover_name}" + (", GUID_OPTIONS" if info.autopilot == 3 else ""))
     if fixed:

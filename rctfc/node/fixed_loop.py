@@ -30,13 +30,11 @@ import time
 
 from rctfc.errors import FlightError, LinkError
 from rctfc.node.clock import ControlClock, Propagator, VehicleClock
+from rctfc.node.offboard import MAV_CMD_SET_MESSAGE_INTERVAL, MSG_ATTITUDE_QUATERNION, MSG_LOCAL_POSITION_NED
 from rctfc.node.safety import Limits, SafetyMonitor
 from rctfc.node.vehicle_info import PreflightError
 from rctfc.types import RefSample
 
-MSG_ATTITUDE_QUATERNION = 31
-MSG_LOCAL_POSITION_NED = 32
-MAV_CMD_SET_MESSAGE_INTERVAL = 511
 MAV_CMD_ARM = 400
 MAV_CMD_DO_SET_MODE = 176
 POSITION_RATE_MAX_HZ = 50.0
