@@ -104,12 +104,14 @@ def test_batch_matches_scalar_crashes_ground_gusts() -> None:
 def test_batch_matches_scalar_realism(scenario: str) -> None:
     """Transport delays, motor lag with slew limit, and the scalar sensor model (noise, bias, velocity
     estimate) per vehicle, as sim.rig.Rig applies them; the controller told the scenario's sensor specs
-    (tuning=auto: paper_noisy's filters and lowered g_p)."""
+    (tuning=auto: paper_noisy's filters, lowered g_p and type-2 x/y compensators, R8)."""
     traj = load_trajectory(PAPER_MISSION)
     base = load_scenario(scenario)
     ds = [draw(i, 3) for i in range(2)]
     scs = [perturbed_scenario(base, d, "step") for d in ds]
     options = stated_sensor_options(base.sensors)
+    tuned = make_controller("rct", base.nominal, 1000, **options).config
+    assert (tuned.xy_phi == "type2") == (scenario == "paper_noisy")
     for i, ref, _batch, diff, _k in _fly_both(scs, [d["plant_seed"] for d in ds], "rct", options, traj):
         assert diff < TOL_M, f"{scenario} vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
         assert not ref.crashed

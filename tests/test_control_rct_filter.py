@@ -147,3 +147,58 @@ def test_first_order_hold_is_exact_for_a_ramp(form):
         t = k * T
         errs.append(abs(z.update(t, t) - (-phi_step(g, t) if form == "rate" else -(g * g) * t * math.exp(-g * t))))
     assert max(errs) > 1e-3  # the zero-order hold is not exact for a ramp
+
+
+# ------------------------------------------------------------------ phi='type2' (RCTConfig.xy_phi, R8)
+def phi2_step(g: float, t: float) -> float:
+    """Step response of (3 g^2 s + g^3) / (s + g)^3."""
+    return 1.0 - math.exp(-g * t) * (1.0 + g * t - (g * t) ** 2)
+
+
+@pytest.mark.parametrize("form", ["rate", "error"])
+def test_type2_step_in_applied_input_is_its_phi_step_sampled(form):
+    g = 30.0
+    v = run(RCTFilter(g, RATE, form, phi="type2"), 400, w=lambda k: 1.0)
+    for k, vk in enumerate(v):
+        assert vk == pytest.approx(phi2_step(g, k * T), abs=1e-12)
+    assert max(v) > 1.05  # the zero in its numerator overshoots, as the paper's Phi does not
+    assert max(run(RCTFilter(g, RATE, form), 400, w=lambda k: 1.0)) <= 1.0
+
+
+def test_type2_step_in_error_rate_and_error():
+    # rate form: v = -p Phi 1 = -exp(-g t) (3 g^2 t - g^3 t^2); error form: -p^2 Phi 1 = -exp(-g t) (3 g^2 -
+    # 5 g^3 t + g^4 t^2) (feedthrough -3 g^2), t since the step at sample 1
+    g = 40.0
+    vr = run(RCTFilter(g, RATE, "rate", phi="type2"), 300, r=lambda k: 0.0 if k == 0 else 1.0)
+    ve = run(RCTFilter(g, RATE, "error", phi="type2"), 300, e=lambda k: 0.0 if k == 0 else 1.0)
+    for k in range(1, 300):
+        t = (k - 1) * T
+        assert vr[k] == pytest.approx(-math.exp(-g * t) * (3 * g * g * t - g**3 * t * t), abs=1e-8)
+        assert ve[k] == pytest.approx(-math.exp(-g * t) * (3 * g * g - 5 * g**3 * t + g**4 * t * t), abs=1e-6)
+
+
+def test_type2_primes_without_kick():
+    for form in ("rate", "error"):
+        f = RCTFilter(50.0, RATE, form, phi="type2")
+        assert f.update(0.3, -2.0) == 0.0
+        f.set_applied(0.0)
+        assert f.update(0.3, -2.0) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_type2_follows_a_ramp_disturbance_the_paper_filter_lags():
+    # e'' = Delta = c t with nothing applied (w = 0), so e' = c t^2 / 2 and v = -Phi Delta: after the
+    # transient the paper's Phi lags the ramp by 2 c / g, the type-2 Phi by about one sample
+    g, c, n = 20.0, 1.0, 2000
+    last = {}
+    for phi in ("paper", "type2"):
+        v = run(RCTFilter(g, RATE, "rate", phi=phi), n, r=lambda k: 0.5 * c * (k * T) ** 2)
+        last[phi] = v[-1] + c * (n - 1) * T  # residual of v against -Delta at the last sample
+    assert last["paper"] == pytest.approx(2.0 * c / g, rel=0.05)
+    assert abs(last["type2"]) < 0.01 * last["paper"]
+
+
+def test_type2_refuses_the_first_order_hold_and_unknown_phi():
+    with pytest.raises(ValueError, match="zero-order hold only"):
+        RCTFilter(50.0, RATE, hold="foh", phi="type2")
+    with pytest.raises(ValueError, match="phi"):
+        RCTFilter(50.0, RATE, phi="type3")

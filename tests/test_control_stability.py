@@ -58,6 +58,39 @@ def test_model_matches_a_simulation_of_the_real_filter():
         assert (peak_late > 1.0) == (radius > 1.0), (rate, rho, radius, peak_late)
 
 
+@pytest.mark.parametrize(("form", "g", "rate", "rho"), [
+    ("rate", 500.0, 250.0, 2.0), ("rate", 500.0, 250.0, 1.0), ("error", 500.0, 250.0, 1.0),
+    ("error", 200.0, 1000.0, 2.0), ("rate", 5.44, 1000.0, 0.43),
+])
+def test_type2_model_matches_a_simulation_of_the_real_filter(form, g, rate, rho):
+    """The same for phi='type2' (RCTConfig.xy_phi): the model's third stages are the filter's."""
+    f = RCTFilter(g, rate, form, phi="type2")
+    kp, kd = (KP, KD) if g > 10.0 else (4.0, 4.0)
+    e, ed, t = 0.01, 0.0, 1.0 / rate
+    n = int((4 if g > 10.0 else 60) * rate)
+    traj = []
+    for _ in range(n):
+        w = -kp * e - kd * ed + f.update(e, ed)
+        f.set_applied(w)
+        e, ed = e + t * ed + 0.5 * t * t * rho * w, ed + t * rho * w
+        traj.append(abs(e))
+        if abs(e) > 1e100:  # diverged
+            break
+    radius = worst_radius(g, kp, kd, rate, LoopModel(form, rho_range=(rho, rho), phi="type2"))
+    if len(traj) < n:
+        assert radius > 1.0, (form, g, rate, rho, radius)
+        ratio = (traj[-1] / traj[len(traj) // 2]) ** (1.0 / (len(traj) - 1 - len(traj) // 2))
+        assert ratio == pytest.approx(radius, rel=0.05)  # a short run: the other modes still show
+        return
+    w = n // 8
+    late = max(traj[-w:])
+    assert (late > 1.0) == (radius > 1.0), (form, g, rate, rho, radius, late)
+    # the decay (or growth) per sample between two windows of the second half is the model's spectral radius
+    if 1e-250 < late < 1e100:
+        early = max(traj[n // 2: n // 2 + w])
+        assert (late / early) ** (1.0 / (n - w - n // 2)) == pytest.approx(radius, abs=2e-3)
+
+
 def test_recommended_gain_and_rate_are_stable():
     m = LoopModel()
     g = recommend_g(KP, KD, 250.0, m)

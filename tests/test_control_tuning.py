@@ -38,7 +38,7 @@ def test_paper_noisy_specs_lower_the_velocity_path_and_filter_the_gyro():
     assert specs["sensor_vel_estimator_rad_s"] == 20.0 and specs["sensor_vel_std_m_s"] == 0.0
     c = make_controller("rct", sc.nominal, 1000, **specs)
     assert set(c.auto_tuned) == {"vel_err_filter_rad_s", "cmd_filter_rad_s", "g_p", "rate_err_filter_rad_s",
-                                 "sat_backoff_recover_s"}
+                                 "sat_backoff_recover_s", "xy_phi"}
     assert c.backoff.recover_s == 2.0  # R7, with R3
     assert "sat_backoff_recover_s" not in make_controller("rct", sc.nominal, 1000, **specs,
                                                           sat_backoff_floor=1.0).auto_tuned  # R7: no backoff
@@ -49,6 +49,21 @@ def test_paper_noisy_specs_lower_the_velocity_path_and_filter_the_gyro():
     assert g[0] == pytest.approx(max(5.0, without[0] * 0.6 / 1.4))
     assert [f.g for f in c.position.filters] == list(g)  # the stages really use the tuned bandwidths
     assert c.attitude._e_w_lpf.w_rad_s == 100.0 and c.position._e_rate_lpf.w_rad_s == 30.0
+
+
+def test_r8_gives_the_slowed_x_y_compensators_the_type2_filter():
+    sc, specs = _specs("paper_noisy")
+    c = make_controller("rct", sc.nominal, 1000, **specs)
+    assert c.auto_tuned["xy_phi"] == "type2"
+    assert [f.type2 for f in c.position.filters] == [True, True, False]  # x, y; z keeps the paper's Phi
+    assert not any(f.type2 for f in c.attitude.filters)
+    # not with the first-order hold (the type-2 chain has none), nor with tuning=fixed, nor without R2
+    assert not make_controller("rct", sc.nominal, 1000, **specs, tuning="fixed").position.filters[0].type2
+    assert "xy_phi" not in make_controller("rct", sc.nominal, 1000, **specs, rct_hold="foh").auto_tuned
+    gusty, gspecs = _specs("gusty")
+    assert "xy_phi" not in make_controller("rct", gusty.nominal, 1000, **gspecs).auto_tuned  # white noise: no R2
+    with pytest.raises(InputError, match="xy_phi"):
+        make_controller("rct", sc.nominal, 1000, xy_phi="type2", rct_hold="foh")
 
 
 def test_gusty_white_velocity_noise_filters_without_lowering_g_p():

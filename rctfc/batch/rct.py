@@ -37,6 +37,7 @@ class BatchRCTFilter:
         self.rate_form = f._rate_form
         self.g = f.g
         self.a, self.b1, self.c21, self.b2 = f._a, f._b1, f._c21, f._b2
+        self.type2, self.c31, self.b3 = f.type2, f._c31, f._b3  # phi='type2': the third stage
         self.m1, self.m2, self.n1, self.n2 = f._m1, f._m2, f._n1, f._n2
         self.delay_steps, self.lag_a = f.delay_steps, f._lag_a  # input model (RCTFilter.set_input_model)
         self.n = n
@@ -44,7 +45,7 @@ class BatchRCTFilter:
 
     def reset(self) -> None:
         z = np.zeros(self.n)
-        self.w1 = self.w2 = self.r1 = self.r2 = self.x = self.w = z
+        self.w1 = self.w2 = self.w3 = self.r1 = self.r2 = self.r3 = self.x = self.w = z
         self.v: Arr | float = z
         self._delay: deque | None = None
         self._lag_y: list = []
@@ -78,6 +79,8 @@ class BatchRCTFilter:
             self.v = 0.0
             return 0.0
         x = e_rate if self.rate_form else e
+        if self.type2:
+            return self._update_type2(e, x)
         a = self.a
         if self.primed:
             c21 = self.c21
@@ -99,6 +102,36 @@ class BatchRCTFilter:
             self.v = self.w2 - g * g * (x - 2.0 * self.r1 + self.r2)
         return self.v
 
+    def _update_type2(self, e: Arr, x: Arr) -> Arr:
+        """RCTFilter._update_type2 over arrays."""
+        a = self.a
+        if self.primed:
+            c21, c31, b1, b2, b3 = self.c21, self.c31, self.b1, self.b2, self.b3
+            w, xp, w1, w2, r1, r2 = self.w, self.x, self.w1, self.w2, self.r1, self.r2
+            if self.delay_steps or self.lag_a:
+                w = self._model(w)
+            self.w1 = a * w1 + b1 * w
+            self.w2 = c21 * w1 + a * w2 + b2 * w
+            self.w3 = c31 * w1 + c21 * w2 + a * self.w3 + b3 * w
+            self.r1 = a * r1 + b1 * xp
+            self.r2 = c21 * r1 + a * r2 + b2 * xp
+            self.r3 = c31 * r1 + c21 * r2 + a * self.r3 + b3 * xp
+        else:  # as RCTFilter: v = 0 exactly at the priming sample
+            self.r1 = self.r2 = self.r3 = x
+            self.primed = True
+            self.x = x
+            self.v = np.zeros(self.n)
+            return self.v
+        self.x = x
+        g = self.g
+        v = 3.0 * self.w2 - 2.0 * self.w3
+        if self.rate_form:
+            v = v - g * (3.0 * self.r1 - 5.0 * self.r2 + 2.0 * self.r3)
+        else:
+            v = v - g * g * (3.0 * x - 8.0 * self.r1 + 7.0 * self.r2 - 2.0 * self.r3)
+        self.v = v
+        return v
+
     def hold(self, held: Arr, released: Arr) -> None:
         """RCTFilter.set_enabled per vehicle after this cycle's update (ground_hold.py): v = 0 where held;
         where released this cycle the scalar filter restarts (reset, then primed on this sample)."""
@@ -109,6 +142,8 @@ class BatchRCTFilter:
             x, z = self.x, np.zeros(self.n)
             self.r1, self.r2 = np.where(released, x, self.r1), np.where(released, x, self.r2)
             self.w1, self.w2 = np.where(released, z, self.w1), np.where(released, z, self.w2)
+            if self.type2:
+                self.r3, self.w3 = np.where(released, x, self.r3), np.where(released, z, self.w3)
             self._fresh = released if self._fresh is None else (self._fresh | released)
 
 

@@ -39,6 +39,7 @@ class PositionControl:
         acc_ff: bool = False,
         r33_floor: float = 0.5,
         xy_model: str = "measured",
+        xy_phi: str = "paper",
     ) -> None:
         m = nominal.mass_kg
         self._a_xy = 2.0 / m  # a_f1 = a_f2
@@ -47,7 +48,10 @@ class PositionControl:
         self._g = nominal.g_m_s2
         # floor on f_T in eq 26's division: the rotors' minimum thrust, at least 5 % of the weight
         self._f_t_min = max(4.0 * nominal.k_fw_n_s2 * nominal.w2_min, 0.05 * m * nominal.g_m_s2)
-        self.filters = tuple(RCTFilter(g, rate_hz, form, rct_enabled, hold) for g in g_p)
+        # x/y: Phi as RCTConfig.xy_phi ('type2': rct_filter.py's module docstring); z: the paper's
+        phis = (xy_phi, xy_phi, "paper")
+        self.filters = tuple(RCTFilter(g, rate_hz, form, rct_enabled, hold, phi)
+                             for g, phi in zip(g_p, phis, strict=True))
         self.set_gains(k_p, k_d)
         self.set_feedforward(gravity_ff, acc_ff)
         self.set_r33_floor(r33_floor)

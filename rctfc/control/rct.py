@@ -86,7 +86,7 @@ class RCTController:
         self.position = PositionControl(
             nominal, rate, pkp, pkd, cfg.g_p, form=cfg.rct_form, hold=cfg.rct_hold,
             rct_enabled=cfg.rct_enabled, gravity_ff=cfg.gravity_ff, acc_ff=cfg.acc_ff, r33_floor=cfg.r33_floor,
-            xy_model=cfg.xy_model,
+            xy_model=cfg.xy_model, xy_phi=cfg.xy_phi,
         )
         self.desired = DesiredAttitude(math.radians(cfg.tilt_max_deg))
         self.desired_rate = DesiredRate(cfg.ref_rate, rate, cfg.ref_rate_tau_s, nominal.g_m_s2)
@@ -168,7 +168,9 @@ class RCTController:
         for ch in chans:
             rho = cfg.stability_rho if fixed else input_gain_range(ch[0], cfg.stability_uncertainty)
             ranges.append(rho)
-            issues += check_channels([ch], rate, LoopModel(cfg.rct_form, cfg.rct_hold, rho, delay, cfg.rct_enabled))
+            phi = cfg.xy_phi if ch[0][:6] in ("g_p[x]", "g_p[y]") else "paper"
+            issues += check_channels([ch], rate, LoopModel(cfg.rct_form, cfg.rct_hold, rho, delay, cfg.rct_enabled,
+                                                           phi))
         if issues:
             lo, hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
             msg = (

@@ -26,6 +26,7 @@ TUNINGS = ("auto", "fixed")
 MIXER_MODES = ("clip", "prioritized")
 STAGES = ("all", "position")
 XY_LAWS = ("auto", "cascade", "lqg")
+XY_PHIS = ("paper", "type2")
 PRESETS: dict[str, dict[str, Any]] = {
     # the defaults: accurate and quiet under real sensing (docs/rct_controller.md, issue 12)
     "default": {},
@@ -101,6 +102,13 @@ class RCTConfig:
         "(first-order hold: the error is interpolated linearly between samples; removes a slow mode of "
         "form 'error' and tolerates lower rates). The applied input is always zero-order held",
         RCT_HOLDS,
+    )
+    xy_phi: str = _f(
+        "paper",
+        "filter of the x/y compensators: 'paper' (Phi = g^2 / (p + g)^2, eqs 15, 27; leaves about 2 w / g of a "
+        "disturbance at w) or 'type2' (Phi = (3 g^2 p + g^3) / (p + g)^3: leaves (w / g)^3, rejects ramps; "
+        "zero-order hold only). tuning=auto picks 'type2' where it lowers g_p for velocity noise (R8)",
+        XY_PHIS,
     )
     gravity_ff: bool = _f(True, "feed nominal gravity forward in eq 13 (docs/DESIGN.md#d3-gravity-feed-forward)")
     acc_ff: bool = _f(True, "feed the reference acceleration forward in eqs 13, 26 (extension; paper: false)")
@@ -334,6 +342,9 @@ class RCTConfig:
         if self.xy_law == "lqg" and self.sensor_vel_estimator_rad_s > 0.0:
             raise InputError("rct: option xy_law = 'lqg' needs a measured velocity (sensor_vel_estimator_rad_s "
                              "= 0): its Kalman filter takes the velocity noise as white")
+        if self.xy_phi == "type2" and self.rct_hold == "foh":
+            raise InputError("rct: option xy_phi = 'type2' has a zero-order hold only (allowed with it: "
+                             "rct_hold = 'zoh')")
         if not 0.0 < self.tilt_max_deg < 90.0:
             raise InputError(f"rct: option tilt_max_deg = {self.tilt_max_deg!r} invalid (allowed: 0 < x < 90)")
         if not 0.0 < self.r33_floor <= 1.0:

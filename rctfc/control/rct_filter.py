@@ -23,6 +23,13 @@ sensor noise g times less, and in the full loop form "error" (which also absorbs
 falls into a limit cycle after small perturbations (a 10 cm step, a 1 deg initial tilt). Optional
 first-order hold on the measurement chain (hold="foh"): the measurement is interpolated linearly between
 samples, which is exact for e' of a double integrator under ZOH. Discrete-time limits: stability.py.
+
+Option phi="type2" (issue 12, round 11; RCTConfig.xy_phi): Phi = (3 g^2 p + g^3) / (p + g)^3 = 3 L^2 - 2 L^3,
+L = g / (p + g). Its DC gain is 1 and 1 - Phi = p^3 / (p + g)^3, so a disturbance at w leaves (w / g)^3 of
+itself where the paper's Phi leaves about 2 w / g (at g = 5.4 rad/s and w = 1 rad/s: 0.6 % against 36 %);
+it also rejects a ramp. With a third stage on each chain (X3 = L X2) and pL = g (1 - L):
+    Phi w = 3 W2 - 2 W3,   p Phi e' = g (3 R1 - 5 R2 + 2 R3),   p^2 Phi e = g^2 (3 e - 8 R1 + 7 R2 - 2 R3),
+    X3+ = (g T)^2 / 2 a X1 + g T a X2 + a X3 + (1 - a (1 + g T + (g T)^2 / 2)) x     (ZOH; no FOH form).
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ from collections import deque
 
 FORMS = ("rate", "error")
 HOLDS = ("zoh", "foh")
+PHIS = ("paper", "type2")
 
 
 class RCTFilter:
@@ -39,13 +47,19 @@ class RCTFilter:
     applied input is known. Units: e in the channel's unit (m or rad), e_rate per second, w per s^2."""
 
     def __init__(
-        self, g_rad_s: float, rate_hz: float, form: str = "rate", enabled: bool = True, hold: str = "zoh"
+        self, g_rad_s: float, rate_hz: float, form: str = "rate", enabled: bool = True, hold: str = "zoh",
+        phi: str = "paper",
     ) -> None:
         if form not in FORMS:
             raise ValueError(f"RCT filter form {form!r} unknown (allowed: {', '.join(FORMS)})")
         if hold not in HOLDS:
             raise ValueError(f"RCT filter hold {hold!r} unknown (allowed: {', '.join(HOLDS)})")
+        if phi not in PHIS:
+            raise ValueError(f"RCT filter phi {phi!r} unknown (allowed: {', '.join(PHIS)})")
+        if phi == "type2" and hold == "foh":
+            raise ValueError("RCT filter phi 'type2' has a zero-order hold only (allowed with it: hold 'zoh')")
         self._foh = hold == "foh"
+        self.type2 = phi == "type2"
         if not (math.isfinite(rate_hz) and rate_hz > 0.0):
             raise ValueError(f"rate_hz must be a finite number > 0, got {rate_hz!r}")
         self._dt = 1.0 / rate_hz
@@ -67,6 +81,8 @@ class RCTFilter:
         self._b1 = 1.0 - a  # input to X1
         self._c21 = gt * a  # X1 to X2
         self._b2 = 1.0 - a - gt * a  # input to X2
+        self._c31 = 0.5 * gt * gt * a  # X1 to X3 (type2; X2 to X3 is c21)
+        self._b3 = 1.0 - a * (1.0 + gt + 0.5 * gt * gt)  # input to X3 (type2)
         # measurement chain: ZOH, or first-order hold (input linear between samples), x+ = .. + m1 x_k + n1 x_k+1
         if self._foh:
             # int_0^T exp(A s) B (1 - s/T) ds  and  int_0^T exp(A s) B s/T ds  for the chain
@@ -101,8 +117,8 @@ class RCTFilter:
         return self._enabled
 
     def reset(self) -> None:
-        self._w1 = self._w2 = 0.0  # chain on the applied model acceleration w
-        self._r1 = self._r2 = 0.0  # chain on e' (form rate) or e (form error)
+        self._w1 = self._w2 = self._w3 = 0.0  # chain on the applied model acceleration w (W3: type2)
+        self._r1 = self._r2 = self._r3 = 0.0  # chain on e' (form rate) or e (form error)
         self._x = 0.0  # last measurement fed to the second chain
         self._w = 0.0  # last applied model acceleration
         self._delay: deque[float] | None = None  # input model: transport delay line, then lags
@@ -140,6 +156,8 @@ class RCTFilter:
             self.v = 0.0
             return 0.0
         x = e_rate if self._rate_form else e
+        if self.type2:
+            return self._update_type2(e, x)
         a = self._a
         if self._primed:
             c21 = self._c21
@@ -160,5 +178,35 @@ class RCTFilter:
             v = self._w2 - g * (self._r1 - self._r2)
         else:
             v = self._w2 - g * g * (x - 2.0 * self._r1 + self._r2)
+        self.v = v
+        return v
+
+    def _update_type2(self, e: float, x: float) -> float:
+        """update() for phi='type2' (zero-order hold; the module docstring's third stage)."""
+        a = self._a
+        if self._primed:
+            c21, c31, b1, b2, b3 = self._c21, self._c31, self._b1, self._b2, self._b3
+            w, xp, w1, w2, r1, r2 = self._w, self._x, self._w1, self._w2, self._r1, self._r2
+            if self.delay_steps or self._lag_a:
+                w = self._model(w)
+            self._w1 = a * w1 + b1 * w
+            self._w2 = c21 * w1 + a * w2 + b2 * w
+            self._w3 = c31 * w1 + c21 * w2 + a * self._w3 + b3 * w
+            self._r1 = a * r1 + b1 * xp
+            self._r2 = c21 * r1 + a * r2 + b2 * xp
+            self._r3 = c31 * r1 + c21 * r2 + a * self._r3 + b3 * xp
+        else:  # primed in steady state: v = 0 exactly (no kick, no rounding)
+            self._r1 = self._r2 = self._r3 = x
+            self._primed = True
+            self._x = x
+            self.v = 0.0
+            return 0.0
+        self._x = x
+        g = self.g
+        v = 3.0 * self._w2 - 2.0 * self._w3
+        if self._rate_form:
+            v -= g * (3.0 * self._r1 - 5.0 * self._r2 + 2.0 * self._r3)
+        else:
+            v -= g * g * (3.0 * x - 8.0 * self._r1 + 7.0 * self._r2 - 2.0 * self._r3)
         self.v = v
         return v

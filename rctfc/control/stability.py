@@ -48,18 +48,28 @@ class LoopModel:
     rho_range: tuple[float, float] = (0.5, 2.0)  # true/nominal input gain to cover
     delay_steps: int = 0  # extra samples of transport delay
     rct: bool = True  # False: the PD loop alone (v = 0)
+    phi: str = "paper"  # RCTFilter phi ('type2': a third stage on each chain)
 
 
 def loop_matrix(g: float, k_p: float, k_d: float, rate_hz: float, rho: float, model: LoopModel) -> np.ndarray:
-    """State transition of [e, e', W1, W2, R1, R2, w_{k-1}, ..., w_{k-d}] over one period."""
+    """State transition of [e, e', W1, W2, R1, R2, w_{k-1}, ..., w_{k-d}] (then W3, R3 with phi 'type2') over
+    one period."""
     t = 1.0 / rate_hz
     d = model.delay_steps
-    n = 6 + d
+    type2 = model.phi == "type2"
+    n = 6 + d + (2 if type2 else 0)
     eye = np.eye(n)
-    f = RCTFilter(g, rate_hz, model.form, hold=model.hold)  # the coefficients the controller uses
+    f = RCTFilter(g, rate_hz, model.form, hold=model.hold, phi=model.phi)  # the coefficients the controller uses
     rate_form = model.form == "rate"
     v = np.zeros(n)
-    if model.rct:
+    if model.rct and type2:  # rct_filter.py: Phi w = 3 W2 - 2 W3, p Phi e' = g (3 R1 - 5 R2 + 2 R3), ...
+        w3, r3 = eye[6 + d], eye[7 + d]
+        v = 3.0 * eye[3] - 2.0 * w3
+        if rate_form:
+            v += -g * (3.0 * eye[4] - 5.0 * eye[5] + 2.0 * r3)
+        else:
+            v += -g * g * (3.0 * eye[0] - 8.0 * eye[4] + 7.0 * eye[5] - 2.0 * r3)
+    elif model.rct:
         v = eye[3].copy()
         if rate_form:
             v += -g * eye[4] + g * eye[5]
@@ -78,6 +88,9 @@ def loop_matrix(g: float, k_p: float, k_d: float, rate_hz: float, rho: float, mo
     m[5] = f._c21 * eye[4] + f._a * eye[5] + f._m2 * x + f._n2 * x_next
     for i in range(d):
         m[6 + i] = w if i == 0 else eye[5 + i]
+    if type2:  # the third stages (zero-order hold: the measurement of period k)
+        m[6 + d] = f._c31 * eye[2] + f._c21 * eye[3] + f._a * eye[6 + d] + f._b3 * w
+        m[7 + d] = f._c31 * eye[4] + f._c21 * eye[5] + f._a * eye[7 + d] + f._b3 * x
     return m
 
 

@@ -52,8 +52,16 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
        into the noise that clipped them. Measured on the paper_noisy step-onset Monte Carlo: 1 s loses 2 of
        its weakest plants (runs 29, 32), 2 s none; 1 s elsewhere (the mocap sweep's worst flown 0.074 m at 2 s,
        0.035 m at 1 s).
+  (R8, round 11) where the in-band velocity noise is above R2's reference (sigma_b > SIGMA_B_REF_M_S: R2
+       slows the x/y compensators), they use the type-2 filter (RCTConfig.xy_phi = 'type2',
+       rct_filter.py): at R2's g_p (5.4 rad/s in paper_noisy) the paper's Phi leaves 36 % of a 1 rad/s
+       disturbance (about 2 w / g) to the PD terms, the type-2 Phi 0.6 % ((w / g)^3), with the same noise
+       band. Measured on the paper_noisy step-onset Monte Carlo (in-process): worst flown 0.166 -> 0.133 m,
+       median 0.0194 -> 0.0171 m, plants above 0.05 m 8 -> 2 (the two weakest, runs 32 and 29: 0.31 and
+       0.37 of the nominal roll/pitch authority x rotor room); the paper_noisy target flight 0.0168 ->
+       0.0135 m. Not with rct_hold = 'foh' (the type-2 chain has a zero-order hold only).
 An option the caller set to other than its default value is left as set. The stated gust statistics
-and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5 and R7; R6 and the LQG are
+and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5, R7 and R8; R6 and the LQG are
 designed from them.
 """
 
@@ -120,7 +128,7 @@ def velocity_noise(pos_std_m: float, vel_std_m_s: float, w_e_rad_s: float, rate_
 
 
 def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
-    """The option changes rules R1-R7 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
+    """The option changes rules R1-R8 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
     from rctfc.control.rct_config import RCTConfig
 
     if cfg.tuning != "auto" or cfg.preset != "default":
@@ -145,6 +153,8 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
         rho_min = (1.0 - u) / (1.0 + u) if cfg.thrust_estimator_rad_s > 0.0 else 1.0  # R4
         g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b * rho_min)
         out["g_p"] = (g, g, cfg.g_p[2])
+    if r2 and cfg.xy_phi == d.xy_phi and cfg.rct_hold == "zoh":  # R8
+        out["xy_phi"] = "type2"
     if r1 and not r2 and cfg.rct_enabled and cfg.stages == "all" and cfg.gain_reading == "swapped":  # R5
         if cfg.pos_kd == d.pos_kd:  # pos_kd: the position-error gain in the swapped reading
             k = _r5_gain(kp_pos[0], kd_pos[0], out.get("vel_err_filter_rad_s", cfg.vel_err_filter_rad_s),
