@@ -67,6 +67,7 @@ def main() -> int:
             cases += [
                 ("rct", "rct (defaults)", {}),
                 ("rct", "rct, no room schedule", {"room_schedule_rad_s": 0.0}),
+                ("rct", "rct, type-2 x/y (xy_phi)", {"xy_phi": "type2"}),
                 ("rct", "rct, RCT off", {"rct_enabled": False}),
                 ("rct", "rct, paper eq-16 options", dict(PAPER_EQ16_OPTIONS)),
                 ("rct", "rct, all feed-forwards", {"acc_ff": True, "gyro_ff": True, "ref_rate": "feedforward"}),

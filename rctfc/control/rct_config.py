@@ -189,7 +189,7 @@ class RCTConfig:
     tuning: str = _f(
         "auto",
         "'auto' (default): with the default preset, filter bandwidths chosen from the stated sensor specs "
-        "(sensor_* options; rctfc/control/tuning.py, rules R1-R7; exact or mocap-grade sensing changes "
+        "(sensor_* options; rctfc/control/tuning.py, rules R1-R8; exact or mocap-grade sensing changes "
         "nothing); 'fixed': the options exactly as given",
         TUNINGS,
     )
