@@ -64,6 +64,15 @@ def test_r8_gives_the_slowed_x_y_compensators_the_type2_filter():
     assert "xy_phi" not in make_controller("rct", gusty.nominal, 1000, **gspecs).auto_tuned  # white noise: no R2
     with pytest.raises(InputError, match="xy_phi"):
         make_controller("rct", sc.nominal, 1000, xy_phi="type2", rct_hold="foh")
+    # nor where the constructor's check would refuse the type-2 loop: the autopilot attitude output's
+    # g_p 35 with one sample of delay at 100 Hz (rctfc/node/output.py) behind companion_link's noisy link
+    comp, cspecs = _specs("companion_link")
+    out = {"g_p": (35.0, 35.0, 35.0), "stability_delay_steps": 1, "stages": "position"}
+    c = make_controller("rct", comp.nominal, 100, **cspecs, **out)
+    assert "xy_phi" not in c.auto_tuned and c.stability_issues == []
+    with pytest.raises(InputError, match=r"g_p\[x\]"):
+        make_controller("rct", comp.nominal, 100, **cspecs, **out, xy_phi="type2")
+    assert make_controller("rct", comp.nominal, 100, **cspecs, stages="position").auto_tuned["xy_phi"] == "type2"
 
 
 def test_gusty_white_velocity_noise_filters_without_lowering_g_p():

@@ -155,7 +155,7 @@ class RCTController:
         chans = [(f"g_p[{a}]", cfg.g_p[i], pkp[i], pkd[i]) for i, a in enumerate("xyz") if a in axes]
         if cfg.stages == "all":  # with 'position' the autopilot's attitude loop replaces eqs 28-31
             chans += [(f"g_tau[{a}]", cfg.g_tau[i], akp[i], akd[i]) for i, a in enumerate("xyz") if a in axes]
-        k_low = RCTController._least_gain_scale(cfg)
+        k_low = cfg.least_gain_scale()
         if k_low < 1.0:  # (H3, B2) the room schedule and the saturation backoff fly these gains down to k_low
             low = [(f"{n} (gains x{k_low:g}: room_schedule_floor x sat_backoff_floor; or raise those)", g,
                     kp * k_low * k_low, kd * k_low)
@@ -183,16 +183,6 @@ class RCTController:
                 raise InputError(msg)
             warnings.warn(msg, RuntimeWarning, stacklevel=3)
         return issues
-
-    @staticmethod
-    def _least_gain_scale(cfg: RCTConfig) -> float:
-        """The least bandwidth scale k the room schedule (H2) times the saturation backoff (B1) can fly: x/y
-        position gains (k^2 k_p, k k_d), attitude gains likewise (H3, B2); 1 where neither runs. The soft start's
-        attitude scale on top (0.5 for its first 1.5 s, ramped to 1 by 2.5 s) is not in it: with the default
-        gains the check's loop is no less stable at 0.0625x than at 0.125x (scanned over 0-40 samples of delay)."""
-        if not cfg.gains_scheduled():
-            return 1.0
-        return (cfg.room_schedule_floor if cfg.room_schedule_rad_s > 0.0 else 1.0) * cfg.sat_backoff_floor
 
     @staticmethod
     def _check_lqg(cfg: RCTConfig, lqg: HorizontalLQG) -> list[str]:

@@ -267,6 +267,15 @@ class RCTConfig:
         with the RCT on (off: the paper's comparison, as the soft start) and the attitude loop offboard."""
         return self.stages == "all" and self.rct_enabled
 
+    def least_gain_scale(self) -> float:
+        """The least bandwidth scale k the room schedule (H2) times the saturation backoff (B1) can fly: x/y
+        position gains (k^2 k_p, k k_d), attitude gains likewise (H3, B2); 1 where neither runs. The soft start's
+        attitude scale on top (0.5 for its first 1.5 s, ramped to 1 by 2.5 s) is not in it: with the default
+        gains the check's loop is no less stable at 0.0625x than at 0.125x (scanned over 0-40 samples of delay)."""
+        if not self.gains_scheduled():
+            return 1.0
+        return (self.room_schedule_floor if self.room_schedule_rad_s > 0.0 else 1.0) * self.sat_backoff_floor
+
     # ---------------------------------------------------------------------------------- validation
     @classmethod
     def from_options(cls, base: RCTConfig | None = None, **options: Any) -> RCTConfig:

@@ -59,7 +59,9 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
        band. Measured on the paper_noisy step-onset Monte Carlo (in-process): worst flown 0.166 -> 0.133 m,
        median 0.0194 -> 0.0171 m, plants above 0.05 m 8 -> 2 (the two weakest, runs 32 and 29: 0.31 and
        0.37 of the nominal roll/pitch authority x rotor room); the paper_noisy target flight 0.0168 ->
-       0.0135 m. Not with rct_hold = 'foh' (the type-2 chain has a zero-order hold only).
+       0.0135 m. Not with rct_hold = 'foh' (the type-2 chain has a zero-order hold only), nor where the
+       constructor's stability check would refuse the type-2 loop (companion_link at 100 Hz: g_p 35 with one
+       sample of stated delay; the paper's Phi is stable there).
 An option the caller set to other than its default value is left as set. The stated gust statistics
 and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5, R7 and R8; R6 and the LQG are
 designed from them.
@@ -153,7 +155,7 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
         rho_min = (1.0 - u) / (1.0 + u) if cfg.thrust_estimator_rad_s > 0.0 else 1.0  # R4
         g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b * rho_min)
         out["g_p"] = (g, g, cfg.g_p[2])
-    if r2 and cfg.xy_phi == d.xy_phi and cfg.rct_hold == "zoh":  # R8
+    if r2 and cfg.xy_phi == d.xy_phi and cfg.rct_hold == "zoh" and _type2_stable(cfg, out, rate_hz):  # R8
         out["xy_phi"] = "type2"
     if r1 and not r2 and cfg.rct_enabled and cfg.stages == "all" and cfg.gain_reading == "swapped":  # R5
         if cfg.pos_kd == d.pos_kd:  # pos_kd: the position-error gain in the swapped reading
@@ -170,6 +172,23 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     if cfg.xy_law == "auto" and lqg_applies(cfg):  # R6 (else RCTController reads 'auto' as the cascade)
         out["xy_law"] = "lqg"
     return out
+
+
+def _type2_stable(cfg: Any, out: dict[str, Any], rate_hz: float) -> bool:
+    """(R8) The x/y channel with the type-2 filter at the g_p and gains R1-R7 leave, stable in the
+    constructor's discretised check (stability.py: its input-gain range and delay, the gains at 1 and at the
+    least scale the room schedule and the backoff fly)."""
+    from dataclasses import replace
+
+    from rctfc.control.stability import LoopModel, input_gain_range, is_stable
+
+    c = replace(cfg, **{k: v for k, v in out.items() if k in ("g_p", "pos_kd", "pos_kp")})
+    kp, kd = c.position_gains()
+    fixed = c.stability_rho != (0.0, 0.0)
+    rho = c.stability_rho if fixed else input_gain_range("g_p[x]", c.stability_uncertainty)
+    delay = c.stability_delay_steps + round(c.stability_delay_s * rate_hz)
+    model = LoopModel(c.rct_form, c.rct_hold, rho, delay, c.rct_enabled, "type2")
+    return all(is_stable(c.g_p[0], kp[0] * k * k, kd[0] * k, rate_hz, model) for k in {1.0, c.least_gain_scale()})
 
 
 def lqg_applies(cfg: Any) -> bool:
