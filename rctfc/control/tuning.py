@@ -56,12 +56,13 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
        slows the x/y compensators), they use the type-2 filter (RCTConfig.xy_phi = 'type2',
        rct_filter.py): at R2's g_p (5.4 rad/s in paper_noisy) the paper's Phi leaves 36 % of a 1 rad/s
        disturbance (about 2 w / g) to the PD terms, the type-2 Phi 0.6 % ((w / g)^3), with the same noise
-       band. Measured on the paper_noisy step-onset Monte Carlo (in-process): worst flown 0.166 -> 0.133 m,
-       median 0.0194 -> 0.0171 m, plants above 0.05 m 8 -> 2 (the two weakest, runs 32 and 29: 0.31 and
-       0.37 of the nominal roll/pitch authority x rotor room); the paper_noisy target flight 0.0168 ->
-       0.0135 m. Not with rct_hold = 'foh' (the type-2 chain has a zero-order hold only), nor where the
-       constructor's stability check would refuse the type-2 loop (companion_link at 100 Hz: g_p 35 with one
-       sample of stated delay; the paper's Phi is stable there).
+       band. Measured on the paper_noisy step-onset Monte Carlo (docs/results/mc_step_paper_noisy): worst
+       flown 0.166 -> 0.133 m, median 0.0193 -> 0.0166 m, plants above 0.05 m 8 -> 2 (the two weakest, runs
+       32 and 29: 0.31 and 0.37 of the nominal roll/pitch authority x rotor room); the paper_noisy target
+       flight 0.0168 -> 0.0135 m. Not with rct_hold = 'foh' (the type-2 chain has a zero-order hold only),
+       nor where the constructor's stability check would refuse the type-2 loop (the autopilot attitude and
+       rates outputs' g_p 35 with one sample of delay at 100 Hz, rctfc/node/output.py; the paper's Phi is
+       stable there).
 An option the caller set to other than its default value is left as set. The stated gust statistics
 and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5, R7 and R8; R6 and the LQG are
 designed from them.
