@@ -70,8 +70,11 @@ def test_r8_gives_the_slowed_x_y_compensators_the_type2_filter():
     out = {"g_p": (35.0, 35.0, 35.0), "stability_delay_steps": 1, "stages": "position"}
     c = make_controller("rct", comp.nominal, 100, **cspecs, **out)
     assert "xy_phi" not in c.auto_tuned and c.stability_issues == []
-    with pytest.raises(InputError, match=r"g_p\[x\]"):
+    with pytest.raises(InputError, match=r"x/y phi type2, .*g_p\[x\]"):
         make_controller("rct", comp.nominal, 100, **cspecs, **out, xy_phi="type2")
+    # the guard checks y as well as x (a y gain the check would refuse: no type 2, and the controller builds)
+    c = make_controller("rct", comp.nominal, 100, **cspecs, **{**out, "g_p": (5.4, 35.0, 35.0)})
+    assert "xy_phi" not in c.auto_tuned and c.stability_issues == []
     assert make_controller("rct", comp.nominal, 100, **cspecs, stages="position").auto_tuned["xy_phi"] == "type2"
 
 

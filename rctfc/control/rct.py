@@ -175,7 +175,8 @@ class RCTController:
             lo, hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
             msg = (
                 f"rct: discretised loop unstable at {rate:g} Hz (form {cfg.rct_form}, hold {cfg.rct_hold}, "
-                f"true/nominal gain {lo:.3g}..{hi:.3g}, delay {delay} samples): "
+                + (f"x/y phi {cfg.xy_phi}, " if cfg.xy_phi != "paper" else "")
+                + f"true/nominal gain {lo:.3g}..{hi:.3g}, delay {delay} samples): "
                 + "; ".join(i.describe() for i in issues)
                 + " (option on_unstable=warn flies anyway)"
             )

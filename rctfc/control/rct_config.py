@@ -106,8 +106,9 @@ class RCTConfig:
     xy_phi: str = _f(
         "paper",
         "filter of the x/y compensators: 'paper' (Phi = g^2 / (p + g)^2, eqs 15, 27; leaves about 2 w / g of a "
-        "disturbance at w) or 'type2' (Phi = (3 g^2 p + g^3) / (p + g)^3: leaves (w / g)^3, rejects ramps; "
-        "zero-order hold only). tuning=auto picks 'type2' where it lowers g_p for velocity noise (R8)",
+        "disturbance at w) or 'type2' (Phi = (3 g^2 p + g^3) / (p + g)^3: leaves about 3 (w / g)^2, rejects ramps, "
+        "passes 2.6x the noise std at the same g; zero-order hold only). tuning=auto picks 'type2' where velocity "
+        "noise lowers g_p (R8)",
         XY_PHIS,
     )
     gravity_ff: bool = _f(True, "feed nominal gravity forward in eq 13 (docs/DESIGN.md#d3-gravity-feed-forward)")

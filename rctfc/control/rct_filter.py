@@ -25,9 +25,12 @@ first-order hold on the measurement chain (hold="foh"): the measurement is inter
 samples, which is exact for e' of a double integrator under ZOH. Discrete-time limits: stability.py.
 
 Option phi="type2" (issue 12, round 11; RCTConfig.xy_phi): Phi = (3 g^2 p + g^3) / (p + g)^3 = 3 L^2 - 2 L^3,
-L = g / (p + g). Its DC gain is 1 and 1 - Phi = p^3 / (p + g)^3, so a disturbance at w leaves (w / g)^3 of
-itself where the paper's Phi leaves about 2 w / g (at g = 5.4 rad/s and w = 1 rad/s: 0.6 % against 36 %);
-it also rejects a ramp. With a third stage on each chain (X3 = L X2) and pL = g (1 - L):
+L = g / (p + g), relative degree 2 as the paper's. Its DC gain is 1 and 1 - Phi = p^2 (p + 3 g) / (p + g)^3, a
+double zero at 0: a disturbance at w leaves about 3 (w / g)^2 of itself where the paper's Phi leaves about
+2 w / g (at g = 5.4 rad/s and w = 1 rad/s: 9.7 % against 36 %), and a ramp is rejected. The price is noise:
+|Phi| peaks at 1.30 (at 0.58 g), and white e' noise reaches v with 7.0x the variance of the paper's Phi at
+the same g (p Phi's high-frequency gain 3 g^2 / w against g^2 / w). With a third stage on each chain (X3 =
+L X2) and pL = g (1 - L):
     Phi w = 3 W2 - 2 W3,   p Phi e' = g (3 R1 - 5 R2 + 2 R3),   p^2 Phi e = g^2 (3 e - 8 R1 + 7 R2 - 2 R3),
     X3+ = (g T)^2 / 2 a X1 + g T a X2 + a X3 + (1 - a (1 + g T + (g T)^2 / 2)) x     (ZOH; no FOH form).
 """
@@ -71,7 +74,7 @@ class RCTFilter:
 
     # ------------------------------------------------------------------------------------ setters
     def set_bandwidth(self, g_rad_s: float) -> None:
-        """Filter parameter g (rad/s) of Phi = g^2 / (p + g)^2; recomputes the ZOH coefficients."""
+        """Filter parameter g (rad/s) of Phi (g^2 / (p + g)^2, or type 2's); recomputes the ZOH coefficients."""
         if not (math.isfinite(g_rad_s) and g_rad_s > 0.0):
             raise ValueError(f"RCT bandwidth g must be a finite number > 0 rad/s, got {g_rad_s!r}")
         self.g = float(g_rad_s)

@@ -55,14 +55,14 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
   (R8, round 11) where the in-band velocity noise is above R2's reference (sigma_b > SIGMA_B_REF_M_S: R2
        slows the x/y compensators), they use the type-2 filter (RCTConfig.xy_phi = 'type2',
        rct_filter.py): at R2's g_p (5.4 rad/s in paper_noisy) the paper's Phi leaves 36 % of a 1 rad/s
-       disturbance (about 2 w / g) to the PD terms, the type-2 Phi 0.6 % ((w / g)^3), with the same noise
-       band. Measured on the paper_noisy step-onset Monte Carlo (docs/results/mc_step_paper_noisy): worst
-       flown 0.166 -> 0.133 m, median 0.0193 -> 0.0166 m, plants above 0.05 m 8 -> 2 (the two weakest, runs
-       32 and 29: 0.31 and 0.37 of the nominal roll/pitch authority x rotor room); the paper_noisy target
-       flight 0.0168 -> 0.0135 m. Not with rct_hold = 'foh' (the type-2 chain has a zero-order hold only),
-       nor where the constructor's stability check would refuse the type-2 loop (the autopilot attitude and
-       rates outputs' g_p 35 with one sample of delay at 100 Hz, rctfc/node/output.py; the paper's Phi is
-       stable there).
+       disturbance (about 2 w / g) to the PD terms, the type-2 Phi 9.7 % (about 3 (w / g)^2), at 2.6x the
+       noise std (a low g_p keeps that small against the attitude loop's own). Measured on the paper_noisy
+       step-onset Monte Carlo (docs/results/mc_step_paper_noisy): worst flown 0.166 -> 0.133 m, median
+       0.0193 -> 0.0166 m, plants above 0.05 m 8 -> 2 (the two weakest, runs 32 and 29: 0.31 and 0.37 of the
+       nominal roll/pitch authority x rotor room); the paper_noisy target flight 0.0168 -> 0.0135 m. Not
+       with rct_hold = 'foh' (the type-2 chain has a zero-order hold only), nor where the constructor's
+       stability check would refuse the type-2 loop in x or y (the autopilot attitude and rates outputs'
+       g_p 35 with one sample of delay at 100 Hz, rctfc/node/output.py; the paper's Phi is stable there).
 An option the caller set to other than its default value is left as set. The stated gust statistics
 and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5, R7 and R8; R6 and the LQG are
 designed from them.
@@ -176,7 +176,7 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
 
 
 def _type2_stable(cfg: Any, out: dict[str, Any], rate_hz: float) -> bool:
-    """(R8) The x/y channel with the type-2 filter at the g_p and gains R1-R7 leave, stable in the
+    """(R8) The x and y channels with the type-2 filter at the g_p and gains R1-R7 leave, stable in the
     constructor's discretised check (stability.py: its input-gain range and delay, the gains at 1 and at the
     least scale the room schedule and the backoff fly)."""
     from dataclasses import replace
@@ -189,7 +189,8 @@ def _type2_stable(cfg: Any, out: dict[str, Any], rate_hz: float) -> bool:
     rho = c.stability_rho if fixed else input_gain_range("g_p[x]", c.stability_uncertainty)
     delay = c.stability_delay_steps + round(c.stability_delay_s * rate_hz)
     model = LoopModel(c.rct_form, c.rct_hold, rho, delay, c.rct_enabled, "type2")
-    return all(is_stable(c.g_p[0], kp[0] * k * k, kd[0] * k, rate_hz, model) for k in {1.0, c.least_gain_scale()})
+    return all(is_stable(c.g_p[i], kp[i] * k * k, kd[i] * k, rate_hz, model)
+               for i in (0, 1) for k in {1.0, c.least_gain_scale()})
 
 
 def lqg_applies(cfg: Any) -> bool:
