@@ -44,7 +44,7 @@ from rctfc.control.rct_config import RCTConfig
 from rctfc.control.room_schedule import RoomSchedule
 from rctfc.control.saturation_backoff import SaturationBackoff
 from rctfc.control.soft_start import SoftStart
-from rctfc.control.stability import ChannelIssue, LoopModel, check_channels, input_gain_range
+from rctfc.control.stability import ChannelIssue, LoopModel, check_channels
 from rctfc.control.state_filter import AttitudeFilter, LowPass
 from rctfc.control.tuning import auto_changes
 from rctfc.errors import InputError
@@ -145,8 +145,8 @@ class RCTController:
 
     @staticmethod
     def _check_stability(cfg: RCTConfig, rate: float) -> list[ChannelIssue]:
-        """Each channel's discretised loop (stability.py) over its input-gain range: cfg.stability_rho if
-        given, else input_gain_range(channel, cfg.stability_uncertainty); delay from both delay options."""
+        """Each channel's discretised loop (stability.py) over its input-gain range (cfg.stability_gain_range:
+        stability_rho if given, else from stability_uncertainty) and delay (cfg.stability_delay)."""
         pkp, pkd = cfg.position_gains()
         akp, akd = cfg.attitude_gains()
         # the LQG replaces the x/y and roll/pitch channels, from the release on, unless the cascade flies the
@@ -161,12 +161,11 @@ class RCTController:
                     kp * k_low * k_low, kd * k_low)
                    for n, g, kp, kd in chans if n[-2] in "xy" or n.startswith("g_tau")]
             chans += low
-        delay = cfg.stability_delay_steps + round(cfg.stability_delay_s * rate)
-        fixed = cfg.stability_rho != (0.0, 0.0)
+        delay = cfg.stability_delay(rate)
         issues: list[ChannelIssue] = []
         ranges = []
         for ch in chans:
-            rho = cfg.stability_rho if fixed else input_gain_range(ch[0], cfg.stability_uncertainty)
+            rho = cfg.stability_gain_range(ch[0])
             ranges.append(rho)
             phi = cfg.xy_phi if ch[0][:6] in ("g_p[x]", "g_p[y]") else "paper"
             issues += check_channels([ch], rate, LoopModel(cfg.rct_form, cfg.rct_hold, rho, delay, cfg.rct_enabled,
@@ -192,7 +191,7 @@ class RCTController:
         range the cascade's g_tau channels are checked for. Continuous time, without transport delay (the
         LQG's model has none)."""
         fixed = cfg.stability_rho != (0.0, 0.0)
-        lo, hi = cfg.stability_rho if fixed else input_gain_range("g_tau[x]", cfg.stability_uncertainty)
+        lo, hi = cfg.stability_gain_range("g_tau[x]")
         rhos = np.geomspace(lo, hi, 25)
         bad, unstable = [], set()
         for axis, m, lam, k_lo in zip("xy", lqg.models, lqg.penalties, lqg.fallback_k, strict=True):

@@ -277,6 +277,19 @@ class RCTConfig:
             return 1.0
         return (self.room_schedule_floor if self.room_schedule_rad_s > 0.0 else 1.0) * self.sat_backoff_floor
 
+    def stability_gain_range(self, channel: str) -> tuple[float, float]:
+        """The true/nominal input-gain range the stability checks cover for a channel ('g_p[x]', 'g_tau[y]',
+        ...): stability_rho if given, else stability.input_gain_range from stability_uncertainty."""
+        if self.stability_rho != (0.0, 0.0):
+            return self.stability_rho
+        from rctfc.control.stability import input_gain_range
+
+        return input_gain_range(channel, self.stability_uncertainty)
+
+    def stability_delay(self, rate_hz: float) -> int:
+        """Samples of transport delay the stability check covers at rate_hz (both delay options)."""
+        return self.stability_delay_steps + round(self.stability_delay_s * rate_hz)
+
     # ---------------------------------------------------------------------------------- validation
     @classmethod
     def from_options(cls, base: RCTConfig | None = None, **options: Any) -> RCTConfig:
