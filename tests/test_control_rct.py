@@ -65,7 +65,7 @@ def test_option_parsing_and_validation():
         with pytest.raises(InputError, match=match):
             RCTConfig.from_options(**bad)
     names = {s.name for s in option_specs()}
-    assert names == {f for f in RCTConfig.__dataclass_fields__}
+    assert names == {f for f in RCTConfig.__dataclass_fields__} - {"given"}  # given: not an option
     assert all(s.help for s in CONTROLLER_OPTIONS["rct"])
     assert RCTConfig.from_options(**PAPER_EQ16_OPTIONS).rct_form == "error"
 

@@ -119,6 +119,19 @@ def test_explicit_options_fixed_tuning_and_the_paper_preset_win():
     assert make_controller("rct", sc.nominal, 1000, **specs, preset="paper").auto_tuned == {}
 
 
+def test_options_given_at_their_default_value_are_left_as_given():
+    sc, specs = _specs("paper_noisy")
+    given = {"xy_phi": "paper", "g_p": (50.0, 50.0, 50.0), "rate_err_filter_rad_s": 0.0}
+    c = make_controller("rct", sc.nominal, 1000, **specs, **given)
+    assert not set(given) & set(c.auto_tuned)  # R8, R2 and R3's filter left alone
+    assert [f.type2 for f in c.position.filters] == [False, False, False]
+    assert c.config.g_p == (50.0, 50.0, 50.0) and c.attitude._e_w_lpf.w_rad_s == 0.0
+    assert c.config.vel_err_filter_rad_s == 30.0  # the options nobody gave are still tuned
+    assert c.config.given >= set(given) and "given" not in c.config.as_dict()
+    with pytest.raises(InputError, match="unknown option 'given'"):
+        make_controller("rct", sc.nominal, 1000, given=frozenset())
+
+
 def test_bad_sensor_specs_are_refused_in_one_line():
     nominal = load_scenario("paper").nominal
     with pytest.raises(InputError, match="sensor_pos_std_m"):

@@ -249,6 +249,8 @@ class RCTConfig:
         "covers g_p only); set by --output",
         STAGES,
     )
+    # not an option: the names the caller gave (from_options), which tuning=auto leaves as set
+    given: frozenset[str] = field(default=frozenset(), compare=False, repr=False, metadata={"internal": True})
 
     # ------------------------------------------------------------------------------------ readings
     def position_gains(self) -> tuple[Vec3, Vec3]:
@@ -293,8 +295,9 @@ class RCTConfig:
     # ---------------------------------------------------------------------------------- validation
     @classmethod
     def from_options(cls, base: RCTConfig | None = None, **options: Any) -> RCTConfig:
-        """base (default: defaults) with options replaced, validated (InputError on bad input)."""
-        names = [f.name for f in fields(cls)]
+        """base (default: defaults) with options replaced, validated (InputError on bad input). The names
+        given (and base's) are recorded in `given`: tuning=auto leaves them as set, even at their defaults."""
+        names = _option_names()
         unknown = sorted(set(options) - set(names))
         if unknown:
             raise InputError(f"rct: unknown option {unknown[0]!r} (allowed: {', '.join(names)})")
@@ -303,7 +306,8 @@ class RCTConfig:
             if preset not in PRESETS:
                 raise InputError(f"rct: option preset = {preset!r} unknown (allowed: {', '.join(PRESET_NAMES)})")
             base = replace(base or cls(), preset=preset, **PRESETS[preset])
-        cfg = replace(base or cls(), **{k: _coerce(k, v) for k, v in options.items() if k != "preset"})
+        given = (base.given if base is not None else frozenset()) | frozenset(options)
+        cfg = replace(base or cls(), given=given, **{k: _coerce(k, v) for k, v in options.items() if k != "preset"})
         cfg.validate()
         return cfg
 
@@ -388,7 +392,12 @@ class RCTConfig:
                 f"rct: option stability_delay_s = {self.stability_delay_s!r} invalid (allowed: 0..0.1 s)")
 
     def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """The options by name (not `given`)."""
+        return {k: v for k, v in asdict(self).items() if k != "given"}
+
+
+def _option_names() -> list[str]:
+    return [f.name for f in fields(RCTConfig) if not f.metadata.get("internal")]
 
 
 def _coerce(name: str, value: Any) -> Any:
@@ -443,6 +452,8 @@ class OptionSpec:
 def option_specs() -> list[OptionSpec]:
     out = []
     for f in fields(RCTConfig):
+        if f.metadata.get("internal"):
+            continue
         default = f.default if f.default is not MISSING else None
         out.append(OptionSpec(f.name, default, f.metadata.get("help", ""), f.metadata.get("choices", ())))
     return out

@@ -63,7 +63,8 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
        with rct_hold = 'foh' (the type-2 chain has a zero-order hold only), nor where the constructor's
        stability check would refuse the type-2 loop in x or y (the autopilot attitude and rates outputs'
        g_p 35 with one sample of delay at 100 Hz, rctfc/node/output.py; the paper's Phi is stable there).
-An option the caller set to other than its default value is left as set. The stated gust statistics
+An option the caller set (RCTConfig.given: every name passed to from_options, also at its default value) is
+left as set; the rules change only options nobody gave. The stated gust statistics
 and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5, R7 and R8; R6 and the LQG are
 designed from them.
 """
@@ -137,6 +138,10 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     if cfg.tuning != "auto" or cfg.preset != "default":
         return {}
     d = RCTConfig()
+
+    def free(name: str) -> bool:  # nobody gave it (RCTConfig.given) and it is at its default
+        return name not in cfg.given and getattr(cfg, name) == getattr(d, name)
+
     sigma_v, sigma_b = velocity_noise(cfg.sensor_pos_std_m, cfg.sensor_vel_std_m_s, cfg.sensor_vel_estimator_rad_s,
                                       rate_hz)
     kp_pos, kd_pos = cfg.position_gains()
@@ -145,30 +150,30 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     r1 = kd_pos[0] * sigma_v > ACC_NOISE_MAX_M_S2
     r2 = sigma_b > SIGMA_B_REF_M_S
     if r1:
-        if cfg.vel_err_filter_rad_s == d.vel_err_filter_rad_s:
+        if free("vel_err_filter_rad_s"):
             out["vel_err_filter_rad_s"] = W_VEL_RAD_S
-        if cfg.cmd_filter_rad_s == d.cmd_filter_rad_s:
+        if free("cmd_filter_rad_s"):
             out["cmd_filter_rad_s"] = W_VEL_RAD_S
-        if not r2 and cfg.thrust_estimator_rad_s == d.thrust_estimator_rad_s:  # R4
+        if not r2 and free("thrust_estimator_rad_s"):  # R4
             out["thrust_estimator_rad_s"] = 0.0
-    if r2 and cfg.g_p == d.g_p:  # R2
+    if r2 and free("g_p"):  # R2
         u = cfg.stability_uncertainty
         rho_min = (1.0 - u) / (1.0 + u) if cfg.thrust_estimator_rad_s > 0.0 else 1.0  # R4
         g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b * rho_min)
         out["g_p"] = (g, g, cfg.g_p[2])
-    if r2 and cfg.xy_phi == d.xy_phi and cfg.rct_hold == "zoh" and _type2_stable(cfg, out, rate_hz):  # R8
+    if r2 and free("xy_phi") and cfg.rct_hold == "zoh" and _type2_stable(cfg, out, rate_hz):  # R8
         out["xy_phi"] = "type2"
     if r1 and not r2 and cfg.rct_enabled and cfg.stages == "all" and cfg.gain_reading == "swapped":  # R5
-        if cfg.pos_kd == d.pos_kd:  # pos_kd: the position-error gain in the swapped reading
+        if free("pos_kd"):  # pos_kd: the position-error gain in the swapped reading
             k = _r5_gain(kp_pos[0], kd_pos[0], out.get("vel_err_filter_rad_s", cfg.vel_err_filter_rad_s),
                          out.get("cmd_filter_rad_s", cfg.cmd_filter_rad_s), kp_att[0], kd_att[0])
             if k < kp_pos[0]:
                 out["pos_kd"] = (k, k, cfg.pos_kd[2])
     if kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2:  # R3
-        if cfg.rate_err_filter_rad_s == d.rate_err_filter_rad_s:
+        if free("rate_err_filter_rad_s"):
             out["rate_err_filter_rad_s"] = W_RATE_RAD_S
         backoff_runs = cfg.sat_backoff_floor < 1.0 and cfg.gains_scheduled()
-        if backoff_runs and cfg.sat_backoff_recover_s == d.sat_backoff_recover_s:  # R7
+        if backoff_runs and free("sat_backoff_recover_s"):  # R7
             out["sat_backoff_recover_s"] = BACKOFF_RECOVER_NOISY_S
     if cfg.xy_law == "auto" and lqg_applies(cfg):  # R6 (else RCTController reads 'auto' as the cascade)
         out["xy_law"] = "lqg"
