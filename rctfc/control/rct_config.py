@@ -191,7 +191,8 @@ class RCTConfig:
         "auto",
         "'auto' (default): with the default preset, filter bandwidths chosen from the stated sensor specs "
         "(sensor_* options; rctfc/control/tuning.py, rules R1-R8; exact or mocap-grade sensing changes "
-        "nothing); 'fixed': the options exactly as given",
+        "nothing; an option the caller gives is left as given, also at its default); 'fixed': the options "
+        "exactly as given",
         TUNINGS,
     )
     sensor_pos_std_m: float = _f(0.0, "stated white position noise per sample (m), for tuning=auto")
