@@ -44,7 +44,7 @@ from rctfc.control.rct_config import RCTConfig
 from rctfc.control.room_schedule import RoomSchedule
 from rctfc.control.saturation_backoff import SaturationBackoff
 from rctfc.control.soft_start import SoftStart
-from rctfc.control.stability import ChannelIssue, LoopModel, check_channels
+from rctfc.control.stability import ChannelIssue, check_channels
 from rctfc.control.state_filter import AttitudeFilter, LowPass
 from rctfc.control.tuning import auto_changes
 from rctfc.errors import InputError
@@ -165,11 +165,9 @@ class RCTController:
         issues: list[ChannelIssue] = []
         ranges = []
         for ch in chans:
-            rho = cfg.stability_gain_range(ch[0])
-            ranges.append(rho)
-            phi = cfg.xy_phi if ch[0][:6] in ("g_p[x]", "g_p[y]") else "paper"
-            issues += check_channels([ch], rate, LoopModel(cfg.rct_form, cfg.rct_hold, rho, delay, cfg.rct_enabled,
-                                                           phi))
+            model = cfg.stability_model(ch[0], rate)
+            ranges.append(model.rho_range)
+            issues += check_channels([ch], rate, model)
         if issues:
             lo, hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
             msg = (

@@ -11,10 +11,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import MISSING, asdict, dataclass, field, fields, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rctfc.errors import InputError
 from rctfc.quat import Vec3
+
+if TYPE_CHECKING:
+    from rctfc.control.stability import LoopModel
 
 GAIN_READINGS = ("swapped", "literal")
 RCT_FORMS = ("rate", "error")
@@ -293,6 +296,16 @@ class RCTConfig:
         """Samples of transport delay the stability check covers at rate_hz (both delay options)."""
         return self.stability_delay_steps + round(self.stability_delay_s * rate_hz)
 
+    def stability_model(self, channel: str, rate_hz: float) -> LoopModel:
+        """The stability.LoopModel the checks fly a channel ('g_p[x]', 'g_tau[y] (gains x0.125: ...)', ...) in:
+        form, hold, stability_gain_range, stability_delay, the RCT on or off, and the channel's Phi (xy_phi for
+        g_p[x] and g_p[y], the paper's elsewhere)."""
+        from rctfc.control.stability import LoopModel
+
+        phi = self.xy_phi if channel[:6] in ("g_p[x]", "g_p[y]") else "paper"
+        return LoopModel(self.rct_form, self.rct_hold, self.stability_gain_range(channel),
+                         self.stability_delay(rate_hz), self.rct_enabled, phi)
+
     # ---------------------------------------------------------------------------------- validation
     @classmethod
     def from_options(cls, base: RCTConfig | None = None, **options: Any) -> RCTConfig:
@@ -394,11 +407,17 @@ class RCTConfig:
 
     def as_dict(self) -> dict[str, Any]:
         """The options by name (not `given`)."""
-        return {k: v for k, v in asdict(self).items() if k != "given"}
+        d = asdict(self)
+        return {name: d[name] for name in _option_names()}
+
+
+def _option_fields() -> list[Any]:
+    """RCTConfig's fields that are options (not `given`)."""
+    return [f for f in fields(RCTConfig) if not f.metadata.get("internal")]
 
 
 def _option_names() -> list[str]:
-    return [f.name for f in fields(RCTConfig) if not f.metadata.get("internal")]
+    return [f.name for f in _option_fields()]
 
 
 def _coerce(name: str, value: Any) -> Any:
@@ -452,9 +471,7 @@ class OptionSpec:
 
 def option_specs() -> list[OptionSpec]:
     out = []
-    for f in fields(RCTConfig):
-        if f.metadata.get("internal"):
-            continue
+    for f in _option_fields():
         default = f.default if f.default is not MISSING else None
         out.append(OptionSpec(f.name, default, f.metadata.get("help", ""), f.metadata.get("choices", ())))
     return out

@@ -186,14 +186,12 @@ def _type2_stable(cfg: Any, out: dict[str, Any], rate_hz: float) -> bool:
     least scale the room schedule and the backoff fly)."""
     from dataclasses import replace
 
-    from rctfc.control.stability import LoopModel, is_stable
+    from rctfc.control.stability import is_stable
 
-    c = replace(cfg, **{k: v for k, v in out.items() if k in ("g_p", "pos_kd", "pos_kp")})
+    c = replace(cfg, xy_phi="type2", **{k: v for k, v in out.items() if k in ("g_p", "pos_kd", "pos_kp")})
     kp, kd = c.position_gains()
-    model = LoopModel(c.rct_form, c.rct_hold, c.stability_gain_range("g_p[x]"), c.stability_delay(rate_hz),
-                      c.rct_enabled, "type2")
-    return all(is_stable(c.g_p[i], kp[i] * k * k, kd[i] * k, rate_hz, model)
-               for i in (0, 1) for k in {1.0, c.least_gain_scale()})
+    return all(is_stable(c.g_p[i], kp[i] * k * k, kd[i] * k, rate_hz, c.stability_model(f"g_p[{a}]", rate_hz))
+               for i, a in enumerate("xy") for k in {1.0, c.least_gain_scale()})
 
 
 def lqg_applies(cfg: Any) -> bool:
