@@ -55,3 +55,31 @@ def test_light_plant_leaves_saturation_after_the_soft_start() -> None:
     assert _light_plant_saturation(att_soft_start_scale=1.0) > 0.5  # without it: the rotors at a limit
     # the saturation backoff (saturation_backoff.py) alone also takes it out of saturation
     assert _light_plant_saturation(att_soft_start_scale=1.0, sat_backoff_floor=0.25) < 0.02
+
+
+def test_xy_soft_start_scales_the_x_y_gains_with_the_attitude_ones() -> None:
+    """(S3): with xy_soft_start the x/y k_p, k_d follow k^2, k from the first cycle to the end of the ramp; z and
+    the default (off) keep their gains. Room schedule and backoff off, so k is the soft start's alone."""
+    from rctfc.types import RefSample, VehicleState
+
+    nominal = load_scenario("paper").nominal
+    fixed = {"room_schedule_rad_s": 0.0, "sat_backoff_floor": 1.0, "att_soft_start_scale": 0.5,
+             "att_soft_start_s": 0.1, "att_soft_start_ramp_s": 0.1}
+    on = make_controller("rct", nominal, 1000, xy_soft_start=True, **fixed)
+    off = make_controller("rct", nominal, 1000, **fixed)
+    kp0, kd0 = off.position.k_p, off.position.k_d
+    assert on.position.k_p == pytest.approx((0.25 * kp0[0], 0.25 * kp0[1], kp0[2]))
+    assert on.position.k_d == pytest.approx((0.5 * kd0[0], 0.5 * kd0[1], kd0[2]))
+    hover = VehicleState(quat=(1.0, 0.0, 0.0, 0.0))
+    seen = []
+    for _ in range(250):
+        for c in (on, off):
+            c.update(hover, RefSample())
+        k = on.soft_start.k
+        assert on.position.k_p == pytest.approx((k * k * kp0[0], k * k * kp0[1], kp0[2]))
+        assert on.position.k_d == pytest.approx((k * kd0[0], k * kd0[1], kd0[2]))
+        assert off.position.k_p == kp0 and off.position.k_d == kd0
+        seen.append(k)
+    assert seen[0] == 0.5 and 0.5 < seen[150] < 1.0 and seen[-1] == 1.0
+    on.reset()
+    assert on.position.k_p[0] == pytest.approx(0.25 * kp0[0])  # the next start starts slow again

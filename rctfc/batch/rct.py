@@ -269,6 +269,7 @@ class BatchRCT:
         ss = scalar.soft_start  # one schedule for the batch: every vehicle starts at the same cycle
         self.att_gains, self.pos_gains = scalar._att_gains, scalar._pos_gains
         self.soft_start = SoftStart(scalar.rate_hz, ss.k0, ss.hold_s, ss.ramp_s)
+        self.xy_soft = scalar._xy_soft  # (S3)
         rs = scalar.room  # (H1-H3) per vehicle
         self.room = RoomSchedule(scalar.nominal, scalar.rate_hz, rs.w_rad_s, rs.k_min)
         bo = scalar.backoff  # (B1-B2) per vehicle
@@ -276,6 +277,9 @@ class BatchRCT:
         self.scheduled = scalar._scheduled
         self.gyro_ff = ac._gyro_ff
         self.p_lpf, self.p_est = BatchLowPass(pc._e_rate_lpf), BatchRateEstimator(pc._e_rate_est)
+        im = pc.internal_model  # rctfc/control/internal_model.py (M1-M3)
+        self.im_on, self.im_c, self.im_s, self.im_dt = im.enabled, im._c, im._s, im._dt
+        self.im_kc, self.im_ks = im._k_cos, im._k_sin
         self.a_lpf, self.a_est = BatchLowPass(ac._e_w_lpf), BatchRateEstimator(ac._e_w_est)
         self.att_filter = BatchAttitudeFilter(scalar.att_filter)
         self.cmd_filter = BatchLowPass(scalar.cmd_filter)
@@ -335,6 +339,8 @@ class BatchRCT:
         self.backoff.reset()
         if self.scheduled:
             (self.p_kp, self.p_kd), (self.a_kp, self.a_kd) = self.pos_gains, self.att_gains
+        if self.xy_soft:
+            self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, self.soft_start.k)
         z = np.zeros(self.n)
         self.g_held = self.g_reported.copy()  # rctfc/control/ground_hold.py (G1, G2), per vehicle
         self.g_n = np.zeros(self.n, dtype=np.int64)
@@ -343,6 +349,7 @@ class BatchRCT:
         self.held = np.zeros(self.n, dtype=bool)
         self._hold: tuple[Arr, Arr] | None = None
         self.rho: Arr | float = 1.0  # rctfc/control/thrust_ratio.py
+        self.im_x = (z, z, z, z)  # the internal model's x1, x2 of x, then of y (M2)
         self._q_prev: tuple | None = None
         self._w_r = (z, z, z)
         self._w_r_dot = (z, z, z)
@@ -371,6 +378,9 @@ class BatchRCT:
         wx = -kp[0] * ex - kd[0] * edx + vx
         wy = -kp[1] * ey - kd[1] * edy + vy
         wz = -kp[2] * ez - kd[2] * edz + vz
+        if self.im_on:
+            rx, ry = self._internal_model(ex, ey)
+            wx, wy = wx - rx, wy - ry  # (M3)
         f0x = f0y = 0.0
         f0z = self.g if self.gravity_ff else 0.0
         if self.acc_ff:
@@ -384,6 +394,19 @@ class BatchRCT:
         k = 1.0 / (self.a_xy * self.rho * np.maximum(f_t, self.f_t_min))  # eq (26)
         self._f0 = (f0x, f0y, f0z)
         return u1, f_t, (f0x - wx) * k, (f0y - wy) * k
+
+    def _internal_model(self, ex: Arr, ey: Arr) -> tuple[Arr, Arr]:
+        """SineInternalModel.update per vehicle (M1-M2); a held vehicle gets r = 0 and keeps its state."""
+        x1, x2, y1, y2 = self.im_x
+        kc, ks, c, s, dt = self.im_kc, self.im_ks, self.im_c, self.im_s, self.im_dt
+        rx, ry = kc * x1 - ks * x2, kc * y1 - ks * y2  # (M1)
+        new = (c * x1 + s * x2 + dt * ex, c * x2 - s * x1, c * y1 + s * y2 + dt * ey, c * y2 - s * y1)  # (M2)
+        if self._hold is None:
+            self.im_x = new
+            return rx, ry
+        held = self._hold[0]
+        self.im_x = tuple(np.where(held, old, n) for old, n in zip(self.im_x, new, strict=True))
+        return np.where(held, 0.0, rx), np.where(held, 0.0, ry)
 
     def _position_applied(self, q: tuple, u1: Arr, up1: Arr, up2: Arr) -> None:
         qw, qx, qy, qz = q
@@ -525,7 +548,8 @@ class BatchRCT:
             if np.any(held):
                 bo.s, bo.s_least = np.where(held, s0, bo.s), np.where(held, least0, bo.s_least)
         k = rs.k * bo.s
-        self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, k)
+        k_xy = k * self.soft_start.k if self.xy_soft else k  # (S3)
+        self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, k_xy)
         self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, k, self.soft_start)
 
     # ------------------------------------------------------------------------------------- update
@@ -547,6 +571,9 @@ class BatchRCT:
         if ss.enabled and ss.k < 1.0:  # rctfc/control/soft_start.py (S1, S2)
             ss.update()
             self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, self.room.k * self.backoff.s, ss)
+            if self.xy_soft:  # (S3)
+                k_xy = self.room.k * self.backoff.s * ss.k
+                self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, k_xy)
         u2, u3, u4 = self._attitude(q, omega, q_r, w_r, w_r_dot)
         if self.lqg is not None:  # held vehicles fly the attitude loop's torques (RCTController.update)
             wx_dot, wy_dot = self.lqg.command(q_raw, omega, pos, vel, ref, self.lqg_fresh)

@@ -1,7 +1,8 @@
 """Position channels: vertical eqs (12)-(16), longitudinal/lateral eqs (25)-(27). NED, SI.
 
 Each channel: e'' = w + Delta with e = p - p^r, and the law sets the nominal error acceleration
-    w_des = -k_p e - k_d e' + v,   v = -Phi Delta (RCT filter, eqs 15-16 and 27).
+    w_des = -k_p e - k_d e' + v,   v = -Phi Delta (RCT filter, eqs 15-16 and 27),
+  x/y optionally minus an internal model's r of a stated sine (internal_model.py, M1-M3).
 Vertical (eq 13): w = -a_f3^N (1-2q1^2-2q2^2) u1 + f0_z, so u1 = (f0_z - w_des) / (a_f3^N max(R33, floor)),
   f0_z = g (gravity feed-forward, docs/DESIGN.md#d3-gravity-feed-forward) - p_z^r'' (optional
     reference-acceleration ff).
@@ -13,6 +14,7 @@ actually applied (after the tilt limit and the rotor clipping): see set_applied(
 
 from __future__ import annotations
 
+from rctfc.control.internal_model import SineInternalModel
 from rctfc.control.rct_filter import RCTFilter
 from rctfc.control.state_filter import LowPass, RateEstimator
 from rctfc.control.thrust_ratio import ThrustRatio
@@ -62,6 +64,7 @@ class PositionControl:
         self.set_rate_filter(0.0)
         self.set_rate_estimator(0.0)
         self.thrust_ratio = ThrustRatio(0.0, rate_hz, nominal.g_m_s2)
+        self.internal_model = SineInternalModel(rate_hz)
         self.reset()
 
     # ------------------------------------------------------------------------------------ setters
@@ -96,6 +99,10 @@ class PositionControl:
         for f in self.filters:
             f.set_input_model(delay_steps, lags_s)
 
+    def set_internal_model(self, w_rad_s: float, gain_1_s: float, phase_rad: float) -> None:
+        """x/y internal model of a sine (internal_model.py, M1-M3): frequency (rad/s, 0 = off), gain, phase."""
+        self.internal_model.set_model(w_rad_s, gain_1_s, phase_rad)
+
     def set_feedforward(self, gravity: bool, reference_acc: bool) -> None:
         self._gravity_ff, self._acc_ff = bool(gravity), bool(reference_acc)
 
@@ -110,6 +117,7 @@ class PositionControl:
         self._e_rate_lpf.reset()
         self._e_rate_est.reset()
         self.thrust_ratio.reset()
+        self.internal_model.reset()
         self.e: Vec3 = (0.0, 0.0, 0.0)
         self.v: Vec3 = (0.0, 0.0, 0.0)
         self.u1 = 0.0
@@ -135,6 +143,10 @@ class PositionControl:
         wx = -kp[0] * ex - kd[0] * edx + vx
         wy = -kp[1] * ey - kd[1] * edy + vy
         wz = -kp[2] * ez - kd[2] * edz + vz
+        im = self.internal_model
+        if im.enabled:
+            rx, ry = im.update(ex, ey)
+            wx, wy = wx - rx, wy - ry  # (M3)
         f0x = f0y = 0.0
         f0z = self._g if self._gravity_ff else 0.0
         if self._acc_ff:

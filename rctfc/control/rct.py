@@ -99,6 +99,9 @@ class RCTController:
         # with the RCT off (the paper's comparison) there is no fast x/y compensator to saturate the start
         k0 = cfg.att_soft_start_scale if cfg.rct_enabled else 1.0
         self.soft_start = SoftStart(rate, k0, cfg.att_soft_start_s, cfg.att_soft_start_ramp_s)
+        self._xy_soft = cfg.xy_soft_start and self.soft_start.enabled  # (S3)
+        if self._xy_soft:
+            self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, self.soft_start.k))
         self.mixer = Mixer(nominal, cfg.mixer)
         # H1-H3, for the cascade wherever it flies (with xy_law=lqg: the take-off and the identification);
         # off with the RCT off (the paper's comparison, as the soft start) and with the autopilot's attitude loop
@@ -127,6 +130,8 @@ class RCTController:
         self.position.set_rate_filter(cfg.vel_err_filter_rad_s)
         self.position.set_input_model(delay, (cfg.model_motor_tau_s, _lag_s(cfg.vel_err_filter_rad_s)))
         self.position.set_rate_estimator(cfg.vel_err_estimator_rad_s)
+        self.position.set_internal_model(cfg.xy_internal_model_rad_s, cfg.xy_internal_model_gain,
+                                         math.radians(cfg.xy_internal_model_phase_deg))
         self.position.set_thrust_estimator(cfg.thrust_estimator_rad_s)
         self.attitude.set_rate_estimator(cfg.rate_err_estimator_rad_s)
         self.attitude.set_rate_filter(cfg.rate_err_filter_rad_s)
@@ -230,6 +235,7 @@ class RCTController:
         for f in (*self.attitude.filters, *self.position.filters[:2]):
             f.set_enabled(on)
         self.position.thrust_ratio.held = self._held
+        self.position.internal_model.held = self._held
 
     def reset(self) -> None:
         self._held_cycles = 0
@@ -258,6 +264,8 @@ class RCTController:
         if self._scheduled:
             self.position.set_gains(*self._pos_gains)
             self.attitude.set_gains(*self._att_gains)
+        if self._xy_soft:  # (S3) from the first cycle
+            self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, self.soft_start.k))
         if self.lqg is not None:
             self.lqg.reset()
 
@@ -321,8 +329,12 @@ class RCTController:
         k = rs.k * bo.s
         if k == k_old:
             return
-        self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, k))
+        self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, k * self._xy_scale()))
         self.attitude.set_gains(*RoomSchedule.attitude_gains(*self._att_gains, k, self.soft_start))
+
+    def _xy_scale(self) -> float:
+        """The soft start's k on the x/y gains (S3), 1 without xy_soft_start or after the start."""
+        return self.soft_start.k if self._xy_soft else 1.0
 
     # ----------------------------------------------------------------------------------- update
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
@@ -346,6 +358,9 @@ class RCTController:
         if ss.enabled and ss.k < 1.0:
             ss.update()
             att.set_gains(*RoomSchedule.attitude_gains(*self._att_gains, self.room.k * self.backoff.s, ss))
+            if self._xy_soft:  # (S3), for the next cycle
+                self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains,
+                                                                     self.room.k * self.backoff.s * ss.k))
         u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
         lqg = self.lqg if self.lqg is not None and not self._held and self._lqg_engaged else None
         if lqg is not None:  # on the unfiltered state: its Kalman filter does the filtering

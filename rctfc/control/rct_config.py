@@ -114,6 +114,13 @@ class RCTConfig:
         "noise lowers g_p (R8)",
         XY_PHIS,
     )
+    xy_internal_model_rad_s: float = _f(
+        0.0, "frequency (rad/s, 0 = off) of an x/y internal model of a sine disturbance: a resonator on the position "
+        "error (rctfc/control/internal_model.py, M1-M3) that removes what the x/y RCT leaves at that frequency "
+        "through a slow attitude loop; tuning=auto sets it to a stated sine disturbance's (R9; docs/rct_controller.md, "
+        "round 13)")
+    xy_internal_model_gain: float = _f(0.2, "gain K (1/s, 0.001..10) of the x/y internal model (M1)")
+    xy_internal_model_phase_deg: float = _f(-135.0, "phase phi (deg, -180..180) of the x/y internal model (M1)")
     gravity_ff: bool = _f(True, "feed nominal gravity forward in eq 13 (docs/DESIGN.md#d3-gravity-feed-forward)")
     acc_ff: bool = _f(True, "feed the reference acceleration forward in eqs 13, 26 (extension; paper: false)")
     gyro_ff: bool = _f(False, "feed the gyroscopic term J^-1 w x J w forward in eq 29 (extension)")
@@ -167,6 +174,9 @@ class RCTConfig:
         "rct_enabled at construction")
     att_soft_start_s: float = _f(1.5, "seconds the start-up attitude bandwidth is held (from the controller's reset)")
     att_soft_start_ramp_s: float = _f(1.0, "seconds of the linear ramp from the start-up bandwidth to the gains'")
+    xy_soft_start: bool = _f(
+        True, "the start-up schedule (att_soft_start_*) also scales the x/y position bandwidth, keeping the cascade's "
+        "bandwidth ratio during the start (rctfc/control/soft_start.py, S3)")
     room_schedule_rad_s: float = _f(
         1.0, "bandwidth (rad/s; 0 = off, paper preset) of the hover-collective estimate that scales the attitude "
         "and x/y bandwidths by sqrt(rotor room at hover / the nominal vehicle's), at most 1 "
@@ -212,6 +222,9 @@ class RCTConfig:
     wind_force_corr_s: float = _f(1.0, "stated correlation time of the horizontal gust force (s)")
     wind_torque_std_n_m: float = _f(0.0, "stated roll/pitch gust torque std (N m, per axis), for xy_law=lqg")
     wind_torque_corr_s: float = _f(1.0, "stated correlation time of the gust torque (s)")
+    disturbance_sine_rad_s: float = _f(
+        0.0, "stated frequency (rad/s) of a sinusoidal horizontal disturbance (force or roll/pitch torque), for "
+        "tuning=auto's R9 (the x/y internal model); 0 = not stated")
     vehicle_motor_tau_s: float = _f(
         0.0, "stated rotor speed lag (s, the motors' first-order time constant: a data-sheet value), for "
         "xy_law=lqg (the cascade's RCT input model uses model_motor_tau_s)")
@@ -341,10 +354,17 @@ class RCTConfig:
                      "sensor_pos_std_m", "sensor_vel_std_m_s",
                      "sensor_vel_estimator_rad_s", "sensor_rate_std_rad_s", "sensor_att_std_rad",
                      "wind_force_std_n", "wind_torque_std_n_m", "lqg_penalty", "vehicle_motor_tau_s",
-                     "room_schedule_rad_s", "lqg_gain_id_s", "lqg_gain_id_amp_rad_s2"):
+                     "room_schedule_rad_s", "lqg_gain_id_s", "lqg_gain_id_amp_rad_s2", "xy_internal_model_rad_s",
+                     "disturbance_sine_rad_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= 1e4):
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 <= x <= 10000)")
+        if not (math.isfinite(self.xy_internal_model_gain) and 1e-3 <= self.xy_internal_model_gain <= 10.0):
+            raise InputError(f"rct: option xy_internal_model_gain = {self.xy_internal_model_gain!r} invalid "
+                             "(allowed: 0.001 <= x <= 10 1/s)")
+        if not (math.isfinite(self.xy_internal_model_phase_deg) and abs(self.xy_internal_model_phase_deg) <= 180.0):
+            raise InputError(f"rct: option xy_internal_model_phase_deg = {self.xy_internal_model_phase_deg!r} "
+                             "invalid (allowed: -180 <= x <= 180 deg)")
         if not (math.isfinite(self.att_soft_start_scale) and 0.0 < self.att_soft_start_scale <= 1.0):
             raise InputError(f"rct: option att_soft_start_scale = {self.att_soft_start_scale!r} invalid "
                              "(allowed: 0 < x <= 1; 1 = off)")

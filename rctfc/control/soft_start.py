@@ -12,7 +12,9 @@ Why: the disturbances of a study switch on as steps at t = 0 while the C3 ramp-i
 authority (a light vehicle: small rotor room at hover, a low l k_fw / J) the (s + 10)^2 attitude loop
 saturates from t = 0.04 s and never recovers (the saturated cascade diverges over 10 s). Started at
 (s + 5)^2, the same plants fly the default gains after the start (docs/rct_controller.md, Monte Carlo).
-k0 = 1 switches it off.
+k0 = 1 switches it off. With RCTConfig.xy_soft_start the x/y position bandwidth follows the same k
+(RoomSchedule.position_gains with k_room s k), so the cascade keeps its bandwidth ratio        (S3)
+while the attitude loop starts slow (tuning=auto's R10; docs/rct_controller.md, round 13).
 """
 
 from __future__ import annotations

@@ -63,6 +63,13 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
        with rct_hold = 'foh' (the type-2 chain has a zero-order hold only), nor where the constructor's
        stability check would refuse the type-2 loop in x or y (the autopilot attitude and rates outputs'
        g_p 35 with one sample of delay at 100 Hz, rctfc/node/output.py; the paper's Phi is stable there).
+  (R9, round 13) where a sinusoidal horizontal disturbance is stated (disturbance_sine_rad_s > 0), the RCT is
+       on and the cascade flies x/y: the x/y internal model at that frequency (xy_internal_model_rad_s;
+       internal_model.py, M1-M3). The x/y RCT rejects a disturbance through the attitude loop and leaves
+       (1 - T_att Phi) of it; the resonator removes that residual at the one frequency, where the noise is small.
+  (R10, round 13) where R3 applies and the internal model is on (R9 or given): the saturation backoff's floor BACKOFF_FLOOR_NOISY instead of 0.25,
+       so that the backoff keeps enough attitude bandwidth for the internal model to act through.
+       Measured (R9 and R10) on the step-onset Monte Carlos (docs/rct_controller.md, round 13).
 An option the caller set (RCTConfig.given: every name passed to from_options, also at its default value) is
 left as set; the rules change only options nobody gave. The stated gust statistics
 and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5, R7 and R8; R6 and the LQG are
@@ -84,6 +91,7 @@ ANG_ACC_NOISE_MAX_RAD_S2 = 0.15
 W_RATE_RAD_S = 100.0
 PM_MIN_DEG = 28.0
 BACKOFF_RECOVER_NOISY_S = 2.0
+BACKOFF_FLOOR_NOISY = 0.45
 
 
 def xy_phase_margin_deg(k_p: float, k_d: float, w_vel_rad_s: float, w_cmd_rad_s: float,
@@ -132,7 +140,7 @@ def velocity_noise(pos_std_m: float, vel_std_m_s: float, w_e_rad_s: float, rate_
 
 
 def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
-    """The option changes rules R1-R8 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
+    """The option changes rules R1-R10 make for cfg (an RCTConfig) at rate_hz; {} when nothing applies."""
     from rctfc.control.rct_config import RCTConfig
 
     if cfg.tuning != "auto" or cfg.preset != "default":
@@ -175,8 +183,16 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
         backoff_runs = cfg.sat_backoff_floor < 1.0 and cfg.gains_scheduled()
         if backoff_runs and free("sat_backoff_recover_s"):  # R7
             out["sat_backoff_recover_s"] = BACKOFF_RECOVER_NOISY_S
-    if cfg.xy_law == "auto" and lqg_applies(cfg):  # R6 (else RCTController reads 'auto' as the cascade)
+    r6 = cfg.xy_law == "auto" and lqg_applies(cfg)
+    if r6:  # R6 (else RCTController reads 'auto' as the cascade)
         out["xy_law"] = "lqg"
+    r9 = cfg.disturbance_sine_rad_s > 0.0 and cfg.rct_enabled and not r6 and cfg.xy_law != "lqg"
+    if r9 and free("xy_internal_model_rad_s"):  # R9
+        out["xy_internal_model_rad_s"] = cfg.disturbance_sine_rad_s
+    model_on = out.get("xy_internal_model_rad_s", cfg.xy_internal_model_rad_s) > 0.0
+    r3 = kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2
+    if r3 and model_on and cfg.gains_scheduled() and free("sat_backoff_floor"):  # R10
+        out["sat_backoff_floor"] = BACKOFF_FLOOR_NOISY
     return out
 
 
@@ -224,8 +240,13 @@ def _r5_gain(k_p: float, k_d: float, w_vel_rad_s: float, w_cmd_rad_s: float, k_a
 def stated_disturbance_options(disturbance: Any) -> dict[str, float]:
     """RCTConfig's wind_* options from a scenario's disturbance block (sim.disturbance): the horizontal
     gust statistics a user would state (the larger of the x and y force gusts, of the roll and pitch
-    torque gusts); nothing for other disturbance types (not statistics a controller could be told)."""
+    torque gusts); disturbance_sine_rad_s where the horizontal sines (x, y force, roll, pitch torque) share
+    one frequency (a periodic disturbance a user knows, as a rotor imbalance or a swell); nothing for other
+    disturbance types (not statistics a controller could be told)."""
     out: dict[str, float] = {}
+    sines = [a for a in (*disturbance.force[:2], *disturbance.torque[:2]) if a.type == "sine" and a.amplitude != 0.0]
+    if sines and len({a.freq_rad_s for a in sines}) == 1 and sines[0].freq_rad_s > 0.0:
+        out["disturbance_sine_rad_s"] = float(sines[0].freq_rad_s)
     for std_key, corr_key, axes in (("wind_force_std_n", "wind_force_corr_s", disturbance.force[:2]),
                                     ("wind_torque_std_n_m", "wind_torque_corr_s", disturbance.torque[:2])):
         gusts = [a for a in axes if a.type == "gust" and a.std > 0.0]
