@@ -13,7 +13,7 @@ import pytest
 from rctfc.batch import CRASH_REASONS, make_batch_controller, rig_from_scenarios, run_batch
 from rctfc.closed_loop import run_closed_loop
 from rctfc.control import make_controller
-from rctfc.control.tuning import stated_options, stated_sensor_options
+from rctfc.control.tuning import stated_disturbance_options, stated_options, stated_sensor_options
 from rctfc.study.common import PAPER_MISSION, Float32Link, load_trajectory
 from rctfc.study.montecarlo import draw, perturbed_scenario
 from sim.disturbance import SignalConfig
@@ -103,15 +103,18 @@ def test_batch_matches_scalar_crashes_ground_gusts() -> None:
 @pytest.mark.parametrize("scenario", ["paper_delay", "paper_lag", "paper_noisy"])
 def test_batch_matches_scalar_realism(scenario: str) -> None:
     """Transport delays, motor lag with slew limit, and the scalar sensor model (noise, bias, velocity
-    estimate) per vehicle, as sim.rig.Rig applies them; the controller told the scenario's sensor specs
-    (tuning=auto: paper_noisy's filters, lowered g_p and type-2 x/y compensators, R8)."""
+    estimate) per vehicle, as sim.rig.Rig applies them; the controller told the scenario's sensor and
+    disturbance specs (tuning=auto: paper_noisy's filters, lowered g_p and type-2 x/y compensators, R8; the x/y
+    internal model of the stated sine, R9, and paper_noisy's backoff floor, R10)."""
     traj = load_trajectory(PAPER_MISSION)
     base = load_scenario(scenario)
     ds = [draw(i, 3) for i in range(2)]
     scs = [perturbed_scenario(base, d, "step") for d in ds]
-    options = stated_sensor_options(base.sensors)
+    options = {**stated_sensor_options(base.sensors), **stated_disturbance_options(base.disturbance)}
     tuned = make_controller("rct", base.nominal, 1000, **options).config
     assert (tuned.xy_phi == "type2") == (scenario == "paper_noisy")
+    assert tuned.xy_internal_model_rad_s == 1.0 and tuned.xy_soft_start  # R9 from the stated sine, S3
+    assert (tuned.sat_backoff_floor == 0.45) == (scenario == "paper_noisy")  # R10
     for i, ref, _batch, diff, _k in _fly_both(scs, [d["plant_seed"] for d in ds], "rct", options, traj):
         assert diff < TOL_M, f"{scenario} vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"
         assert not ref.crashed
@@ -126,7 +129,7 @@ def test_batch_matches_scalar_ground_start_hold() -> None:
            replace(base, true=base.true.scaled(k_fw_n_s2=1.3))]
     options = {**stated_sensor_options(base.sensors), "model_delay_s": 0.002, "model_motor_tau_s": 0.01,
                "rate_err_filter_rad_s": 60.0, "thrust_estimator_rad_s": 1.0, "vel_err_estimator_rad_s": 20.0,
-               "rate_err_estimator_rad_s": 40.0}
+               "rate_err_estimator_rad_s": 40.0, "xy_internal_model_rad_s": 1.0}  # held until each lift-off
     lift = []
     for i, ref, batch_, diff, _k in _fly_both(scs, [21, 22, 23], "rct", options, traj):
         assert diff < TOL_M, f"vehicle {i}: batched trajectory is {diff:.3g} m from the scalar one"

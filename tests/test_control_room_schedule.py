@@ -123,7 +123,9 @@ def _sweep_run(name: str, run: int):  # noqa: ANN202
 def test_light_plant_flies_with_the_schedule_and_crashes_without() -> None:
     """paper_lag sweep run 7: hovers at w^2 0.68 x the nominal's room above w_min (k 0.83 after the start)."""
     sc, traj, seed = _sweep_run("mc_step_paper_lag", 7)
-    alone = {"sat_backoff_floor": 1.0}  # the room schedule alone (the saturation backoff flies it too)
+    # the room schedule alone: the saturation backoff flies it too, and so do round 13's internal model of the
+    # stated sine with the x/y soft start
+    alone = {"sat_backoff_floor": 1.0, "xy_internal_model_rad_s": 0.0, "xy_soft_start": False}
     with_it = fly(sc, "rct", alone, traj, 12.0, seed=seed)
     without = fly(sc, "rct", {**alone, "room_schedule_rad_s": 0.0}, traj, 12.0, seed=seed)
     assert without["status"] == "crashed"

@@ -59,14 +59,14 @@ def test_light_plant_leaves_saturation_after_the_soft_start() -> None:
 
 def test_xy_soft_start_scales_the_x_y_gains_with_the_attitude_ones() -> None:
     """(S3): with xy_soft_start the x/y k_p, k_d follow k^2, k from the first cycle to the end of the ramp; z and
-    the default (off) keep their gains. Room schedule and backoff off, so k is the soft start's alone."""
+    xy_soft_start=False keep their gains. Room schedule and backoff off, so k is the soft start's alone."""
     from rctfc.types import RefSample, VehicleState
 
     nominal = load_scenario("paper").nominal
     fixed = {"room_schedule_rad_s": 0.0, "sat_backoff_floor": 1.0, "att_soft_start_scale": 0.5,
              "att_soft_start_s": 0.1, "att_soft_start_ramp_s": 0.1}
     on = make_controller("rct", nominal, 1000, xy_soft_start=True, **fixed)
-    off = make_controller("rct", nominal, 1000, **fixed)
+    off = make_controller("rct", nominal, 1000, xy_soft_start=False, **fixed)
     kp0, kd0 = off.position.k_p, off.position.k_d
     assert on.position.k_p == pytest.approx((0.25 * kp0[0], 0.25 * kp0[1], kp0[2]))
     assert on.position.k_d == pytest.approx((0.5 * kd0[0], 0.5 * kd0[1], kd0[2]))
@@ -83,3 +83,6 @@ def test_xy_soft_start_scales_the_x_y_gains_with_the_attitude_ones() -> None:
     assert seen[0] == 0.5 and 0.5 < seen[150] < 1.0 and seen[-1] == 1.0
     on.reset()
     assert on.position.k_p[0] == pytest.approx(0.25 * kp0[0])  # the next start starts slow again
+    autopilot = make_controller("rct", nominal, 1000, xy_soft_start=True, stages="position", **fixed)
+    plain = make_controller("rct", nominal, 1000, xy_soft_start=False, stages="position", **fixed)
+    assert autopilot.position.k_p == plain.position.k_p  # an autopilot's attitude loop has no soft start

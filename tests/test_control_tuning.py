@@ -91,7 +91,8 @@ def test_r5_gives_back_the_phase_margin_the_r1_filters_take():
     assert xy_phase_margin_deg(4.0, 4.0, 0.0, 0.0, 100.0, 20.0) == pytest.approx(34.5, abs=0.1)
     assert xy_phase_margin_deg(4.0, 4.0, 30.0, 30.0, 100.0, 20.0) == pytest.approx(20.7, abs=0.1)
     sc, specs = _specs("gusty")
-    c = make_controller("rct", sc.nominal, 1000, **specs)
+    no_s3 = {"xy_soft_start": False}  # S3 would scale the live gains during the start
+    c = make_controller("rct", sc.nominal, 1000, **specs, **no_s3)
     k = c.position.k_p[0]
     assert c.position.k_p == (k, k, 25.0) and c.position.k_d == (4.0, 4.0, 10.0)
     assert xy_phase_margin_deg(k, 4.0, 30.0, 30.0, 100.0, 20.0) >= PM_MIN_DEG
@@ -100,14 +101,15 @@ def test_r5_gives_back_the_phase_margin_the_r1_filters_take():
     pms = [xy_phase_margin_deg(x, 4.0, 30.0, 30.0, 100.0, 20.0) for x in (0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 20.0)]
     assert pms == sorted(pms, reverse=True) and pms[-1] < 0.0  # an unstable loop reads negative
     # where halving k_p cannot reach the margin (a slow attitude loop), R5 goes no further than half
-    slow = make_controller("rct", sc.nominal, 1000, **specs, att_kd=(49.0, 49.0, 25.0), att_kp=(14.0, 14.0, 10.0))
+    slow = make_controller("rct", sc.nominal, 1000, **specs, **no_s3, att_kd=(49.0, 49.0, 25.0),
+                           att_kp=(14.0, 14.0, 10.0))
     assert slow.position.k_p[0] == 2.0
     assert xy_phase_margin_deg(2.0, 4.0, 30.0, 30.0, 49.0, 14.0) < PM_MIN_DEG
-    assert make_controller("rct", sc.nominal, 1000, **specs, stages="position").position.k_p[0] == 4.0
+    assert make_controller("rct", sc.nominal, 1000, **specs, **no_s3, stages="position").position.k_p[0] == 4.0
     # an x/y gain the caller set is left as set; so is fixed tuning
-    assert make_controller("rct", sc.nominal, 1000, **specs, pos_kd=(3.0, 3.0, 25.0)).position.k_p[0] == 3.0
-    assert make_controller("rct", sc.nominal, 1000, **specs, tuning="fixed").position.k_p[0] == 4.0
-    assert make_controller("rct", sc.nominal, 1000, **specs, rct_enabled=False).position.k_p[0] == 4.0
+    assert make_controller("rct", sc.nominal, 1000, **specs, **no_s3, pos_kd=(3.0, 3.0, 25.0)).position.k_p[0] == 3.0
+    assert make_controller("rct", sc.nominal, 1000, **specs, **no_s3, tuning="fixed").position.k_p[0] == 4.0
+    assert make_controller("rct", sc.nominal, 1000, **specs, **no_s3, rct_enabled=False).position.k_p[0] == 4.0
 
 
 def test_explicit_options_fixed_tuning_and_the_paper_preset_win():
@@ -149,3 +151,35 @@ def test_estimator_noise_formula_matches_the_simulated_estimator():
     assert std == pytest.approx(estimator_noise_m_s(0.01, 20.0, 1000.0), rel=0.1)
     sigma_v, sigma_b = velocity_noise(0.0, 0.02, 0.0, 1000.0)  # white: the band's share of the variance
     assert sigma_v == 0.02 and sigma_b == pytest.approx(0.02 * math.sqrt(20.0 / (math.pi * 1000.0)))
+
+
+def test_a_stated_sine_turns_on_the_internal_model_r9_and_noisy_gyros_raise_the_floor_r10():
+    from dataclasses import replace
+
+    from rctfc.control.tuning import BACKOFF_FLOOR_NOISY, stated_disturbance_options, stated_options
+    from sim.disturbance import SignalConfig
+
+    paper, gusty = load_scenario("paper"), load_scenario("gusty")
+    assert stated_disturbance_options(paper.disturbance) == {"disturbance_sine_rad_s": 1.0}
+    assert "disturbance_sine_rad_s" not in stated_disturbance_options(gusty.disturbance)  # gusts: no sine
+    f = paper.disturbance.force
+    two = replace(paper.disturbance, force=(f[0], replace(f[1], freq_rad_s=2.0), f[2]))
+    assert "disturbance_sine_rad_s" not in stated_disturbance_options(two)  # one frequency only
+    off = replace(paper.disturbance, force=(SignalConfig(), SignalConfig(), f[2]),
+                  torque=(SignalConfig(), SignalConfig(), paper.disturbance.torque[2]))
+    assert "disturbance_sine_rad_s" not in stated_disturbance_options(off)  # only z and yaw: not horizontal
+    told = stated_options(paper.sensors, paper.disturbance)
+    c = make_controller("rct", paper.nominal, 1000, **told)
+    assert c.auto_tuned == {"xy_internal_model_rad_s": 1.0, "xy_soft_start": True}
+    assert c.position.internal_model.enabled and c._xy_soft
+    assert not make_controller("rct", paper.nominal, 1000, **told, rct_enabled=False).position.internal_model.enabled
+    kept = make_controller("rct", paper.nominal, 1000, **told, xy_internal_model_rad_s=0.0)
+    assert kept.auto_tuned == {} and not kept.position.internal_model.enabled and not kept._xy_soft
+    assert make_controller("rct", paper.nominal, 1000, **told, tuning="fixed").auto_tuned == {}
+    noisy = load_scenario("paper_noisy")
+    n = make_controller("rct", noisy.nominal, 1000, **stated_options(noisy.sensors, noisy.disturbance))
+    assert n.auto_tuned["xy_internal_model_rad_s"] == 1.0
+    assert n.auto_tuned["sat_backoff_floor"] == BACKOFF_FLOOR_NOISY == n.backoff.s_min
+    n0 = make_controller("rct", noisy.nominal, 1000, **stated_options(noisy.sensors, noisy.disturbance),
+                         xy_internal_model_rad_s=0.0)
+    assert "sat_backoff_floor" not in n0.auto_tuned  # R10 only with the internal model on

@@ -100,7 +100,8 @@ def test_it_shifts_u_p_by_r_and_is_held_on_the_ground() -> None:
 def test_paper_noisy_weak_plant_flies_closer_with_it() -> None:
     """paper_noisy sweep run 29 (0.37 of the nominal roll authority x room): the 1 rad/s residual the x/y RCT
     leaves through the backed-off attitude loop (docs/rct_controller.md, round 13). tuning=auto turns the
-    model on from the stated sine (R9, with R10's backoff floor); given at 0 Hz it stays off (and R10 with it)."""
+    model on from the stated sine (R9, with the x/y soft start and R10's backoff floor); given at 0 Hz it stays
+    off (and R10 with it)."""
     from rctfc.sweep import runs as sweep_runs
     from rctfc.sweep.spec import load_spec
 

@@ -14,6 +14,7 @@ import pytest
 
 from rctfc.closed_loop import run_closed_loop
 from rctfc.control import make_controller
+from rctfc.control.tuning import stated_options
 from rctfc.errors import InputError
 from rctfc.mission import load_mission
 from rctfc.plot import load_log
@@ -242,7 +243,8 @@ def test_lockstep_processes_honour_the_transport_delay_like_the_in_process_loop(
 
     def in_process(name: str) -> np.ndarray:
         sc = load_scenario(name)
-        return run_closed_loop(sc, Float32Link(make_controller("rct", sc.nominal, 1000)), traj, 8.0).rotor_cmd
+        told = stated_options(sc.sensors, sc.disturbance, sc.motor_tau_s)  # what rctfc fly tells the node
+        return run_closed_loop(sc, Float32Link(make_controller("rct", sc.nominal, 1000, **told)), traj, 8.0).rotor_cmd
 
     # measured: 1e-5 (the CSV's 9 digits) against paper_delay, 0.59 against paper
     assert lockstep.shape == (8000, 4)

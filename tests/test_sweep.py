@@ -15,6 +15,7 @@ import pytest
 from rctfc.cli import main
 from rctfc.closed_loop import run_closed_loop
 from rctfc.control import make_controller
+from rctfc.control.tuning import stated_disturbance_options
 from rctfc.study.common import Float32Link, fly
 from rctfc.sweep import report
 from rctfc.sweep.engine import run_sweep, status
@@ -160,7 +161,11 @@ def test_sweep_rows_equal_scalar_in_process_flights(tmp_path: Path) -> None:
         d = draw(spec, run)
         sc = scenario_for(spec, c, d)
         entry = next(e for e in spec.controllers if e.label == c["controller"])
-        ctrl = Float32Link(make_controller(entry.controller, sc.nominal, c["rate_hz"], **entry.options))
+        told = {}
+        if entry.controller == "rct":  # what the sweep tells the RCT (runs.run_chunk): here the stated sine
+            told = stated_disturbance_options(sc.disturbance)
+            assert told == {"disturbance_sine_rad_s": 1.0}
+        ctrl = Float32Link(make_controller(entry.controller, sc.nominal, c["rate_hz"], **told, **entry.options))
         ref = run_closed_loop(sc, ctrl, trajectory(c["mission"]).trajectory, spec.duration_s, t_from_s=0.5,
                               control_rate_hz=c["rate_hz"], seed=d["seed"])
         row = next(r for r in rows if int(r["cell"]) == cell and int(r["run"]) == run)

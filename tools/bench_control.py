@@ -68,6 +68,7 @@ def main() -> int:
                 ("rct", "rct (defaults)", {}),
                 ("rct", "rct, no room schedule", {"room_schedule_rad_s": 0.0}),
                 ("rct", "rct, type-2 x/y (xy_phi)", {"xy_phi": "type2"}),
+                ("rct", "rct, x/y internal model (R9)", {"xy_internal_model_rad_s": 1.0, "xy_soft_start": True}),
                 ("rct", "rct, RCT off", {"rct_enabled": False}),
                 ("rct", "rct, paper eq-16 options", dict(PAPER_EQ16_OPTIONS)),
                 ("rct", "rct, all feed-forwards", {"acc_ff": True, "gyro_ff": True, "ref_rate": "feedforward"}),

@@ -99,7 +99,8 @@ class RCTController:
         # with the RCT off (the paper's comparison) there is no fast x/y compensator to saturate the start
         k0 = cfg.att_soft_start_scale if cfg.rct_enabled else 1.0
         self.soft_start = SoftStart(rate, k0, cfg.att_soft_start_s, cfg.att_soft_start_ramp_s)
-        self._xy_soft = cfg.xy_soft_start and self.soft_start.enabled  # (S3)
+        # (S3) only where the attitude loop is ours (stages=all): an autopilot's attitude loop has no soft start
+        self._xy_soft = cfg.xy_soft_start and self.soft_start.enabled and cfg.stages == "all"
         if self._xy_soft:
             self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, self.soft_start.k))
         self.mixer = Mixer(nominal, cfg.mixer)

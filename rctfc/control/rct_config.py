@@ -175,8 +175,9 @@ class RCTConfig:
     att_soft_start_s: float = _f(1.5, "seconds the start-up attitude bandwidth is held (from the controller's reset)")
     att_soft_start_ramp_s: float = _f(1.0, "seconds of the linear ramp from the start-up bandwidth to the gains'")
     xy_soft_start: bool = _f(
-        True, "the start-up schedule (att_soft_start_*) also scales the x/y position bandwidth, keeping the cascade's "
-        "bandwidth ratio during the start (rctfc/control/soft_start.py, S3)")
+        False, "the start-up schedule (att_soft_start_*) also scales the x/y position bandwidth, keeping the cascade's "
+        "bandwidth ratio during the start (rctfc/control/soft_start.py, S3); with stages=all only; tuning=auto's R9 "
+        "turns it on with the internal model")
     room_schedule_rad_s: float = _f(
         1.0, "bandwidth (rad/s; 0 = off, paper preset) of the hover-collective estimate that scales the attitude "
         "and x/y bandwidths by sqrt(rotor room at hover / the nominal vehicle's), at most 1 "

@@ -14,7 +14,8 @@ saturates from t = 0.04 s and never recovers (the saturated cascade diverges ove
 (s + 5)^2, the same plants fly the default gains after the start (docs/rct_controller.md, Monte Carlo).
 k0 = 1 switches it off. With RCTConfig.xy_soft_start the x/y position bandwidth follows the same k
 (RoomSchedule.position_gains with k_room s k), so the cascade keeps its bandwidth ratio        (S3)
-while the attitude loop starts slow (tuning=auto's R10; docs/rct_controller.md, round 13).
+while the attitude loop starts slow (tuning=auto's R9 turns it on with the x/y internal model;
+docs/rct_controller.md, round 13).
 """
 
 from __future__ import annotations

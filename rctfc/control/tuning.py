@@ -65,11 +65,15 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
        g_p 35 with one sample of delay at 100 Hz, rctfc/node/output.py; the paper's Phi is stable there).
   (R9, round 13) where a sinusoidal horizontal disturbance is stated (disturbance_sine_rad_s > 0), the RCT is
        on and the cascade flies x/y: the x/y internal model at that frequency (xy_internal_model_rad_s;
-       internal_model.py, M1-M3). The x/y RCT rejects a disturbance through the attitude loop and leaves
-       (1 - T_att Phi) of it; the resonator removes that residual at the one frequency, where the noise is small.
-  (R10, round 13) where R3 applies and the internal model is on (R9 or given): the saturation backoff's floor BACKOFF_FLOOR_NOISY instead of 0.25,
-       so that the backoff keeps enough attitude bandwidth for the internal model to act through.
-       Measured (R9 and R10) on the step-onset Monte Carlos (docs/rct_controller.md, round 13).
+       internal_model.py, M1-M3), and the x/y soft start (xy_soft_start, soft_start.py S3). The x/y RCT rejects a
+       disturbance through the attitude loop and leaves (1 - T_att Phi) of it; the resonator removes that
+       residual at the one frequency, where the noise is small. S3 only with the model: without it S3 was a wash
+       on the stress Monte Carlos (round 12), and on gusty it costs a little (0.0290 -> 0.0295 m; the 40 seeds'
+       worst 0.0543 -> 0.0555 m).
+  (R10, round 13) where R3 applies and the internal model is on (R9 or given): the saturation backoff's floor
+       BACKOFF_FLOOR_NOISY instead of 0.25, so that the backoff keeps enough attitude bandwidth for the internal
+       model to act through. Measured (R9, R10 and the x/y soft start S3) on the step-onset Monte Carlos
+       (docs/rct_controller.md, round 13).
 An option the caller set (RCTConfig.given: every name passed to from_options, also at its default value) is
 left as set; the rules change only options nobody gave. The stated gust statistics
 and motor lag (stated_options: wind_*, vehicle_motor_tau_s) change none of R1-R5, R7 and R8; R6 and the LQG are
@@ -189,6 +193,8 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     r9 = cfg.disturbance_sine_rad_s > 0.0 and cfg.rct_enabled and not r6 and cfg.xy_law != "lqg"
     if r9 and free("xy_internal_model_rad_s"):  # R9
         out["xy_internal_model_rad_s"] = cfg.disturbance_sine_rad_s
+        if free("xy_soft_start"):
+            out["xy_soft_start"] = True
     model_on = out.get("xy_internal_model_rad_s", cfg.xy_internal_model_rad_s) > 0.0
     r3 = kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2
     if r3 and model_on and cfg.gains_scheduled() and free("sat_backoff_floor"):  # R10
