@@ -1,6 +1,6 @@
 """Batched closed-loop benchmark (rctfc.batch): vehicle-steps per second and memory per vehicle.
 
-    python tools/bench_batch.py [--json] [--sizes 100,1000,10000,100000] [--controller rct]
+    python tools/bench_batch.py [--json] [--sizes 100,1000,10000,100000] [--controller rct] [--set KEY=VALUE ...]
 
 Every figure flies the paper Monte Carlo plant draws (sweeps/paper_10k.yaml: every parameter +-40 %,
 random phases, step onset) with the RCT controller at 1 kHz control and physics, the state rounded to
@@ -36,7 +36,20 @@ def _rss_kb() -> int:
         return int(f.read().split()[1]) * (os.sysconf("SC_PAGE_SIZE") // 1024)
 
 
-def part(n: int, steps: int, controller: str) -> dict:
+def _options(sets: list[str]) -> dict:
+    """--set KEY=VALUE controller options (values read as YAML), as rctfc's --set."""
+    import yaml
+
+    out = {}
+    for item in sets:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"bench_batch: --set {item!r} invalid (allowed: KEY=VALUE)")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def part(n: int, steps: int, controller: str, options: dict) -> dict:
     """One measurement in this process."""
     from rctfc.batch import make_batch_controller, rig_from_scenarios, run_batch
     from rctfc.sweep.runs import cells, draw, scenario_for, trajectory
@@ -49,7 +62,7 @@ def part(n: int, steps: int, controller: str) -> dict:
     scs = [scenario_for(spec, cell, d) for d in draws]
     duration = steps / 1000.0
     rig = rig_from_scenarios(scs, [d["seed"] for d in draws], duration, 1000)
-    ctrl = make_batch_controller(controller, scs[0].nominal, 1000, n)
+    ctrl = make_batch_controller(controller, scs[0].nominal, 1000, n, **options)
     traj = trajectory(cell["mission"]).trajectory
     res = run_batch(rig, ctrl, traj, duration, control_rate_hz=1000, physics_rate_hz=1000, t_from_s=0.0)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -58,7 +71,7 @@ def part(n: int, steps: int, controller: str) -> dict:
             "bytes_per_vehicle": (peak - rss0) * 1024 / n, "crashed": int((res.crash_code != 0).sum())}
 
 
-def scalar_part(steps: int) -> dict:
+def scalar_part(steps: int, options: dict) -> dict:
     from rctfc.closed_loop import run_closed_loop
     from rctfc.control import make_controller
     from rctfc.study.common import Float32Link
@@ -69,7 +82,7 @@ def scalar_part(steps: int) -> dict:
     cell = cells(spec)[0]
     d = draw(spec, 0)
     sc = scenario_for(spec, cell, d)
-    ctrl = Float32Link(make_controller("rct", sc.nominal, 1000))
+    ctrl = Float32Link(make_controller("rct", sc.nominal, 1000, **options))
     c0, w0 = time.process_time(), time.perf_counter()
     run_closed_loop(sc, ctrl, trajectory(cell["mission"]).trajectory, steps / 1000.0, seed=d["seed"])
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
@@ -99,32 +112,36 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--sizes", default="100,1000,10000,100000")
     ap.add_argument("--controller", default="rct")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="controller option (repeatable), e.g. --set xy_internal_model_rad_s=1")
     ap.add_argument("--part", type=int, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--steps", type=int, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--scalar", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    options = _options(a.set)
+    sets = [x for item in a.set for x in ("--set", item)]
     if a.scalar:
-        print(json.dumps(scalar_part(a.steps or 20_000)))
+        print(json.dumps(scalar_part(a.steps or 20_000, options)))
         return 0
     if a.part is not None:
-        print(json.dumps(part(a.part, a.steps, a.controller)))
+        print(json.dumps(part(a.part, a.steps, a.controller, options)))
         return 0
     load0, busy0, t0 = os.getloadavg(), _busy_s(), time.perf_counter()
     own0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    res: dict[str, object] = {"controller": a.controller, "rate_hz": 1000}
+    res: dict[str, object] = {"controller": a.controller, "rate_hz": 1000, "options": options}
     scaling = []
     for n in (int(x) for x in a.sizes.split(",")):
         steps = max(200, min(20_000, TARGET_VEHICLE_STEPS // n))
-        scaling.append(_collect(_spawn(["--part", str(n), "--steps", str(steps), "--controller", a.controller])))
+        scaling.append(_collect(_spawn(["--part", str(n), "--steps", str(steps), "--controller", a.controller, *sets])))
     res["scaling"] = scaling
     steps = TARGET_VEHICLE_STEPS // 10_000
-    pair = [_spawn(["--part", "5000", "--steps", str(steps), "--controller", a.controller]) for _ in range(2)]
+    pair = [_spawn(["--part", "5000", "--steps", str(steps), "--controller", a.controller, *sets]) for _ in range(2)]
     w0 = time.perf_counter()
     parts = [_collect(p) for p in pair]
     wall = time.perf_counter() - w0
     res["two_processes_n10000"] = {"parts": parts, "wall_s": wall,
                                    "vehicle_steps_per_wall_s": 10_000 * steps / wall}
-    res["scalar_loop"] = _collect(_spawn(["--scalar", "--steps", "20000"]))
+    res["scalar_loop"] = _collect(_spawn(["--scalar", "--steps", "20000", *sets]))
     own1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     own = (own1.ru_utime + own1.ru_stime) - (own0.ru_utime + own0.ru_stime)
     elapsed = time.perf_counter() - t0
@@ -135,7 +152,8 @@ def main() -> int:
     if a.json:
         print(json.dumps(res, indent=1))
         return 0
-    print(f"batched {a.controller} closed loop, 1 kHz, paper draws (process CPU time; wall in brackets)")
+    print(f"batched {a.controller} closed loop, 1 kHz, paper draws, options {options or 'none'} (process CPU time; "
+          "wall in brackets)")
     print("| N | vehicle-steps/s (CPU) | vehicle-steps/s (wall) | memory per vehicle |")
     print("|---|---|---|---|")
     for s in scaling:
