@@ -114,3 +114,30 @@ def test_paper_noisy_weak_plant_flies_closer_with_it() -> None:
     assert base["status"] == with_it["status"] == "ok"
     assert with_it["rms_norm_m"] < 0.85 * base["rms_norm_m"]
     assert with_it["saturated_pct"] < base["saturated_pct"] + 2.0  # the higher floor (R10) clips a little more
+
+
+def test_a_model_that_would_soften_the_x_y_loop_or_alias_is_refused_or_not_tuned() -> None:
+    """fits(): the DC gain K sin(phi) / w may take at most half of k_p at the start-up scale, and w T <= 0.05.
+    Given by hand: one clear InputError; stated: R9 leaves the model off."""
+    for w, rate, allowed in ((0.1, 1000, "K |sin phi| / w <= k_p / 2"), (60.0, 1000, "at most 50 rad/s"),
+                             (6.0, 100, "at most 5 rad/s")):
+        with pytest.raises(InputError, match=rf"option xy_internal_model_rad_s = {w!r} invalid: .*{allowed}"):
+            make_controller("rct", NOMINAL, rate, xy_internal_model_rad_s=w, xy_soft_start=True)
+        assert "xy_internal_model_rad_s" not in make_controller("rct", NOMINAL, rate,
+                                                                disturbance_sine_rad_s=w).auto_tuned
+    # without the x/y soft start the gains at the start are the full ones: 0.1 rad/s then fits (4 - 1.41 >= 2)
+    assert make_controller("rct", NOMINAL, 1000, xy_internal_model_rad_s=0.1).position.internal_model.enabled
+    assert make_controller("rct", NOMINAL, 1000, disturbance_sine_rad_s=0.3).auto_tuned == {
+        "xy_internal_model_rad_s": 0.3, "xy_soft_start": True}
+
+
+def test_held_then_released_starts_from_zero() -> None:
+    im = SineInternalModel(1000.0)
+    im.set_model(1.0, 0.2, math.radians(-135.0))
+    for _ in range(100):
+        im.update(0.5, -0.5)
+    assert im.r != (0.0, 0.0)
+    im.set_held(True)
+    assert im.update(0.5, -0.5) == (0.0, 0.0)
+    im.set_held(False)  # released: what it integrated before the landing is gone
+    assert im.update(0.5, -0.5) == (0.0, 0.0) and im._x[1] == 0.0 and im._x[0] == pytest.approx(5e-4)

@@ -396,7 +396,10 @@ class BatchRCT:
         return u1, f_t, (f0x - wx) * k, (f0y - wy) * k
 
     def _internal_model(self, ex: Arr, ey: Arr) -> tuple[Arr, Arr]:
-        """SineInternalModel.update per vehicle (M1-M2); a held vehicle gets r = 0 and keeps its state."""
+        """SineInternalModel.update per vehicle (M1-M2); a held vehicle gets r = 0 and keeps its state, a released one
+        starts from zero (SineInternalModel.set_held)."""
+        if self._hold is not None and np.any(self._hold[1]):
+            self.im_x = tuple(np.where(self._hold[1], 0.0, x) for x in self.im_x)
         x1, x2, y1, y2 = self.im_x
         kc, ks, c, s, dt = self.im_kc, self.im_ks, self.im_c, self.im_s, self.im_dt
         rx, ry = kc * x1 - ks * x2, kc * y1 - ks * y2  # (M1)

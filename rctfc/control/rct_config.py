@@ -119,7 +119,7 @@ class RCTConfig:
         "error (rctfc/control/internal_model.py, M1-M3) that removes what the x/y RCT leaves at that frequency "
         "through a slow attitude loop; tuning=auto sets it to a stated sine disturbance's (R9; docs/rct_controller.md, "
         "round 13)")
-    xy_internal_model_gain: float = _f(0.2, "gain K (1/s, 0.001..10) of the x/y internal model (M1)")
+    xy_internal_model_gain: float = _f(0.2, "gain K (1/s^3, 0.001..10) of the x/y internal model (M1)")
     xy_internal_model_phase_deg: float = _f(-135.0, "phase phi (deg, -180..180) of the x/y internal model (M1)")
     gravity_ff: bool = _f(True, "feed nominal gravity forward in eq 13 (docs/DESIGN.md#d3-gravity-feed-forward)")
     acc_ff: bool = _f(True, "feed the reference acceleration forward in eqs 13, 26 (extension; paper: false)")
@@ -362,7 +362,7 @@ class RCTConfig:
                 raise InputError(f"rct: option {name} = {v!r} invalid (allowed: 0 <= x <= 10000)")
         if not (math.isfinite(self.xy_internal_model_gain) and 1e-3 <= self.xy_internal_model_gain <= 10.0):
             raise InputError(f"rct: option xy_internal_model_gain = {self.xy_internal_model_gain!r} invalid "
-                             "(allowed: 0.001 <= x <= 10 1/s)")
+                             "(allowed: 0.001 <= x <= 10 1/s^3)")
         if not (math.isfinite(self.xy_internal_model_phase_deg) and abs(self.xy_internal_model_phase_deg) <= 180.0):
             raise InputError(f"rct: option xy_internal_model_phase_deg = {self.xy_internal_model_phase_deg!r} "
                              "invalid (allowed: -180 <= x <= 180 deg)")

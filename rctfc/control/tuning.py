@@ -64,8 +64,9 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
        stability check would refuse the type-2 loop in x or y (the autopilot attitude and rates outputs'
        g_p 35 with one sample of delay at 100 Hz, rctfc/node/output.py; the paper's Phi is stable there).
   (R9, round 13) where a sinusoidal horizontal disturbance is stated (disturbance_sine_rad_s > 0), the RCT is
-       on and the cascade flies x/y: the x/y internal model at that frequency (xy_internal_model_rad_s;
-       internal_model.py, M1-M3), and the x/y soft start (xy_soft_start, soft_start.py S3). The x/y RCT rejects a
+       on, the cascade flies x/y and the frequency fits (internal_model.fits: w T <= 0.05 and the model's DC gain
+       at most half the x/y k_p at the start-up scale): the x/y internal model at that frequency
+       (xy_internal_model_rad_s; internal_model.py, M1-M3), and the x/y soft start (xy_soft_start, soft_start.py S3). The x/y RCT rejects a
        disturbance through the attitude loop and leaves (1 - T_att Phi) of it; the resonator removes that
        residual at the one frequency, where the noise is small. S3 only with the model: without it S3 was a wash
        on the stress Monte Carlos (round 12), and on gusty it costs a little (0.0290 -> 0.0295 m; the 40 seeds'
@@ -173,8 +174,6 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
         rho_min = (1.0 - u) / (1.0 + u) if cfg.thrust_estimator_rad_s > 0.0 else 1.0  # R4
         g = max(G_P_MIN_RAD_S, cfg.g_p[0] * SIGMA_B_REF_M_S / sigma_b * rho_min)
         out["g_p"] = (g, g, cfg.g_p[2])
-    if r2 and free("xy_phi") and cfg.rct_hold == "zoh" and _type2_stable(cfg, out, rate_hz):  # R8
-        out["xy_phi"] = "type2"
     if r1 and not r2 and cfg.rct_enabled and cfg.stages == "all" and cfg.gain_reading == "swapped":  # R5
         if free("pos_kd"):  # pos_kd: the position-error gain in the swapped reading
             k = _r5_gain(kp_pos[0], kd_pos[0], out.get("vel_err_filter_rad_s", cfg.vel_err_filter_rad_s),
@@ -190,16 +189,34 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     r6 = cfg.xy_law == "auto" and lqg_applies(cfg)
     if r6:  # R6 (else RCTController reads 'auto' as the cascade)
         out["xy_law"] = "lqg"
-    r9 = cfg.disturbance_sine_rad_s > 0.0 and cfg.rct_enabled and not r6 and cfg.xy_law != "lqg"
-    if r9 and free("xy_internal_model_rad_s"):  # R9
+    cascade = not r6 and cfg.xy_law != "lqg"
+    r9 = cfg.disturbance_sine_rad_s > 0.0 and cfg.rct_enabled and cascade
+    if r9 and free("xy_internal_model_rad_s") and _model_fits(cfg, out, rate_hz):  # R9
         out["xy_internal_model_rad_s"] = cfg.disturbance_sine_rad_s
         if free("xy_soft_start"):
             out["xy_soft_start"] = True
-    model_on = out.get("xy_internal_model_rad_s", cfg.xy_internal_model_rad_s) > 0.0
+    model_on = out.get("xy_internal_model_rad_s", cfg.xy_internal_model_rad_s) > 0.0 and cascade
     r3 = kd_att[0] * cfg.sensor_rate_std_rad_s > ANG_ACC_NOISE_MAX_RAD_S2
     if r3 and model_on and cfg.gains_scheduled() and free("sat_backoff_floor"):  # R10
         out["sat_backoff_floor"] = BACKOFF_FLOOR_NOISY
+    # R8 last: its stability guard checks the least gain scale with R10's floor (R8 needs R2, R5 needs no R2)
+    if r2 and free("xy_phi") and cfg.rct_hold == "zoh" and _type2_stable(cfg, out, rate_hz):  # R8
+        out["xy_phi"] = "type2"
     return out
+
+
+def _model_fits(cfg: Any, out: dict[str, Any], rate_hz: float) -> bool:
+    """(R9) The stated frequency fits internal_model.fits at the x/y gains R1-R7 leave, scaled by the soft start's
+    start-up scale (S3 runs with the model)."""
+    from dataclasses import replace
+
+    from rctfc.control.internal_model import fits
+
+    c = replace(cfg, **{k: v for k, v in out.items() if k in ("pos_kd", "pos_kp")})
+    k0 = c.att_soft_start_scale if c.stages == "all" else 1.0
+    k_p = min(c.position_gains()[0][:2]) * k0 * k0
+    return fits(cfg.disturbance_sine_rad_s, c.xy_internal_model_gain, math.radians(c.xy_internal_model_phase_deg),
+                k_p, rate_hz) is None
 
 
 def _type2_stable(cfg: Any, out: dict[str, Any], rate_hz: float) -> bool:
@@ -210,7 +227,8 @@ def _type2_stable(cfg: Any, out: dict[str, Any], rate_hz: float) -> bool:
 
     from rctfc.control.stability import is_stable
 
-    c = replace(cfg, xy_phi="type2", **{k: v for k, v in out.items() if k in ("g_p", "pos_kd", "pos_kp")})
+    c = replace(cfg, xy_phi="type2",
+                **{k: v for k, v in out.items() if k in ("g_p", "pos_kd", "pos_kp", "sat_backoff_floor")})
     kp, kd = c.position_gains()
     return all(is_stable(c.g_p[i], kp[i] * k * k, kd[i] * k, rate_hz, c.stability_model(f"g_p[{a}]", rate_hz))
                for i, a in enumerate("xy") for k in {1.0, c.least_gain_scale()})
