@@ -66,11 +66,11 @@ over sweeps/gusty_seeds.yaml's 40 seeds R5 loses 1 (k_p 4: 3).
   (R9, round 13) where a sinusoidal horizontal disturbance is stated (disturbance_sine_rad_s > 0), the RCT is
        on, the cascade flies x/y and the frequency fits (internal_model.fits: w T <= 0.05 and the model's DC gain
        at most half the x/y k_p at the start-up scale): the x/y internal model at that frequency
-       (xy_internal_model_rad_s; internal_model.py, M1-M3), and the x/y soft start (xy_soft_start, soft_start.py S3). The x/y RCT rejects a
-       disturbance through the attitude loop and leaves (1 - T_att Phi) of it; the resonator removes that
-       residual at the one frequency, where the noise is small. S3 only with the model: without it S3 was a wash
-       on the stress Monte Carlos (round 12), and on gusty it costs a little (0.0290 -> 0.0295 m; the 40 seeds'
-       worst 0.0543 -> 0.0555 m).
+       (xy_internal_model_rad_s; internal_model.py, M1-M3), and the x/y soft start (xy_soft_start, soft_start.py
+       S3). The x/y RCT rejects a disturbance through the attitude loop and leaves (1 - T_att Phi) of it; the
+       resonator removes that residual at the one frequency, where the noise is small. S3 only with the model:
+       without it S3 was a wash on the stress Monte Carlos (round 12), and on gusty it costs a little (0.0290 ->
+       0.0295 m; the 40 seeds' worst 0.0543 -> 0.0555 m).
   (R10, round 13) where R3 applies and the internal model is on (R9 or given): the saturation backoff's floor
        BACKOFF_FLOOR_NOISY instead of 0.25, so that the backoff keeps enough attitude bandwidth for the internal
        model to act through. Measured (R9, R10 and the x/y soft start S3) on the step-onset Monte Carlos
