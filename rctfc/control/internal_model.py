@@ -53,13 +53,13 @@ class SineInternalModel:
             self.reset()
         self.held = held
 
-    def set_model(self, w_rad_s: float, gain_1_s: float, phase_rad: float) -> None:
+    def set_model(self, w_rad_s: float, gain: float, phase_rad: float) -> None:
         """Frequency w (rad/s, 0 = off), gain K (1/s^3) and phase phi (rad) of (M1)."""
         self.w_rad_s = float(w_rad_s)
-        self.enabled = self.w_rad_s > 0.0 and gain_1_s > 0.0
+        self.enabled = self.w_rad_s > 0.0 and gain > 0.0
         wt = self.w_rad_s * self._dt
         self._c, self._s = math.cos(wt), math.sin(wt)
-        self._k_cos, self._k_sin = gain_1_s * math.cos(phase_rad), gain_1_s * math.sin(phase_rad)
+        self._k_cos, self._k_sin = gain * math.cos(phase_rad), gain * math.sin(phase_rad)
 
     def reset(self) -> None:
         self._x = (0.0, 0.0, 0.0, 0.0)  # x1, x2 of the x axis, then of the y axis

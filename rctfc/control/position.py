@@ -99,9 +99,9 @@ class PositionControl:
         for f in self.filters:
             f.set_input_model(delay_steps, lags_s)
 
-    def set_internal_model(self, w_rad_s: float, gain_1_s: float, phase_rad: float) -> None:
+    def set_internal_model(self, w_rad_s: float, gain: float, phase_rad: float) -> None:
         """x/y internal model of a sine (internal_model.py, M1-M3): frequency (rad/s, 0 = off), gain, phase."""
-        self.internal_model.set_model(w_rad_s, gain_1_s, phase_rad)
+        self.internal_model.set_model(w_rad_s, gain, phase_rad)
 
     def set_feedforward(self, gravity: bool, reference_acc: bool) -> None:
         self._gravity_ff, self._acc_ff = bool(gravity), bool(reference_acc)
