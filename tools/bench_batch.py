@@ -37,16 +37,14 @@ def _rss_kb() -> int:
 
 
 def _options(sets: list[str]) -> dict:
-    """--set KEY=VALUE controller options (values read as YAML), as rctfc's --set."""
-    import yaml
+    """--set KEY=VALUE controller options, parsed as rctfc's --set (rctfc.node.cli.parse_options)."""
+    from rctfc.errors import InputError
+    from rctfc.node.cli import parse_options
 
-    out = {}
-    for item in sets:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise SystemExit(f"bench_batch: --set {item!r} invalid (allowed: KEY=VALUE)")
-        out[key] = yaml.safe_load(value)
-    return out
+    try:
+        return parse_options(sets, no_rct=False)
+    except InputError as e:
+        raise SystemExit(f"bench_batch: {e}") from None
 
 
 def part(n: int, steps: int, controller: str, options: dict) -> dict:
