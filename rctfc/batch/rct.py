@@ -340,7 +340,7 @@ class BatchRCT:
         if self.scheduled:
             (self.p_kp, self.p_kd), (self.a_kp, self.a_kd) = self.pos_gains, self.att_gains
         if self.xy_soft:
-            self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, self.soft_start.k)
+            self._set_xy_gains(1.0)
         z = np.zeros(self.n)
         self.g_held = self.g_reported.copy()  # rctfc/control/ground_hold.py (G1, G2), per vehicle
         self.g_n = np.zeros(self.n, dtype=np.int64)
@@ -551,9 +551,13 @@ class BatchRCT:
             if np.any(held):
                 bo.s, bo.s_least = np.where(held, s0, bo.s), np.where(held, least0, bo.s_least)
         k = rs.k * bo.s
-        k_xy = k * self.soft_start.k if self.xy_soft else k  # (S3)
-        self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, k_xy)
+        self._set_xy_gains(k)
         self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, k, self.soft_start)
+
+    def _set_xy_gains(self, k: Arr | float) -> None:
+        """RCTController._set_xy_gains per vehicle: (H3, B2) at the scale k, times the soft start's k with S3."""
+        k_xy = k * self.soft_start.k if self.xy_soft else k
+        self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, k_xy)
 
     # ------------------------------------------------------------------------------------- update
     def update(self, pos: tuple, vel: tuple, q: tuple, omega: tuple, ref: RefSample) -> tuple:
@@ -575,8 +579,7 @@ class BatchRCT:
             ss.update()
             self.a_kp, self.a_kd = RoomSchedule.attitude_gains(*self.att_gains, self.room.k * self.backoff.s, ss)
             if self.xy_soft:  # (S3)
-                k_xy = self.room.k * self.backoff.s * ss.k
-                self.p_kp, self.p_kd = RoomSchedule.position_gains(*self.pos_gains, k_xy)
+                self._set_xy_gains(self.room.k * self.backoff.s)
         u2, u3, u4 = self._attitude(q, omega, q_r, w_r, w_r_dot)
         if self.lqg is not None:  # held vehicles fly the attitude loop's torques (RCTController.update)
             wx_dot, wy_dot = self.lqg.command(q_raw, omega, pos, vel, ref, self.lqg_fresh)

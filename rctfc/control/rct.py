@@ -103,7 +103,7 @@ class RCTController:
         # (S3) only where the attitude loop is ours (stages=all): an autopilot's attitude loop has no soft start
         self._xy_soft = cfg.xy_soft_start and self.soft_start.enabled and cfg.stages == "all"
         if self._xy_soft:
-            self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, self.soft_start.k))
+            self._set_xy_gains(1.0)
         self.mixer = Mixer(nominal, cfg.mixer)
         # H1-H3, for the cascade wherever it flies (with xy_law=lqg: the take-off and the identification);
         # off with the RCT off (the paper's comparison, as the soft start) and with the autopilot's attitude loop
@@ -274,7 +274,7 @@ class RCTController:
             self.position.set_gains(*self._pos_gains)
             self.attitude.set_gains(*self._att_gains)
         if self._xy_soft:  # (S3) from the first cycle
-            self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, self.soft_start.k))
+            self._set_xy_gains(1.0)
         if self.lqg is not None:
             self.lqg.reset()
 
@@ -338,12 +338,13 @@ class RCTController:
         k = rs.k * bo.s
         if k == k_old:
             return
-        self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, k * self._xy_scale()))
+        self._set_xy_gains(k)
         self.attitude.set_gains(*RoomSchedule.attitude_gains(*self._att_gains, k, self.soft_start))
 
-    def _xy_scale(self) -> float:
-        """The soft start's k on the x/y gains (S3), 1 without xy_soft_start or after the start."""
-        return self.soft_start.k if self._xy_soft else 1.0
+    def _set_xy_gains(self, k: float) -> None:
+        """(H3, B2) the x/y position gains at the schedules' scale k, times the soft start's k with S3."""
+        k_xy = k * self.soft_start.k if self._xy_soft else k
+        self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains, k_xy))
 
     # ----------------------------------------------------------------------------------- update
     def update(self, state: VehicleState, ref: RefSample) -> ControlOutput:
@@ -368,8 +369,7 @@ class RCTController:
             ss.update()
             att.set_gains(*RoomSchedule.attitude_gains(*self._att_gains, self.room.k * self.backoff.s, ss))
             if self._xy_soft:  # (S3), for the next cycle
-                self.position.set_gains(*RoomSchedule.position_gains(*self._pos_gains,
-                                                                     self.room.k * self.backoff.s * ss.k))
+                self._set_xy_gains(self.room.k * self.backoff.s)
         u2, u3, u4 = att.update(q, state.omega_frd_rad_s, q_r, w_r, w_r_dot)
         lqg = self.lqg if self.lqg is not None and not self._held and self._lqg_engaged else None
         if lqg is not None:  # on the unfiltered state: its Kalman filter does the filtering
