@@ -129,6 +129,10 @@ def test_a_model_that_would_soften_the_x_y_loop_or_alias_is_refused_or_not_tuned
     assert make_controller("rct", NOMINAL, 1000, xy_internal_model_rad_s=0.1).position.internal_model.enabled
     assert make_controller("rct", NOMINAL, 1000, disturbance_sine_rad_s=0.3).auto_tuned == {
         "xy_internal_model_rad_s": 0.3, "xy_soft_start": True}
+    # R9 asks the constructor's own check, with S3 as it will fly: 0.15 rad/s fits only without S3
+    assert make_controller("rct", NOMINAL, 1000, disturbance_sine_rad_s=0.15).auto_tuned == {}
+    assert make_controller("rct", NOMINAL, 1000, disturbance_sine_rad_s=0.15, xy_soft_start=False).auto_tuned == {
+        "xy_internal_model_rad_s": 0.15}
 
 
 def test_held_then_released_starts_from_zero() -> None:

@@ -37,7 +37,6 @@ from rctfc.control.horizontal_lqg import (
     identified_design,
     nominal_models,
 )
-from rctfc.control.internal_model import fits
 from rctfc.control.lqg_model import unstable_gains
 from rctfc.control.mixer import Mixer
 from rctfc.control.position import PositionControl
@@ -132,13 +131,9 @@ class RCTController:
         self.position.set_rate_filter(cfg.vel_err_filter_rad_s)
         self.position.set_input_model(delay, (cfg.model_motor_tau_s, _lag_s(cfg.vel_err_filter_rad_s)))
         self.position.set_rate_estimator(cfg.vel_err_estimator_rad_s)
-        if cfg.xy_internal_model_rad_s > 0.0:
-            k0 = cfg.att_soft_start_scale if cfg.xy_soft_start and cfg.stages == "all" else 1.0
-            why = fits(cfg.xy_internal_model_rad_s, cfg.xy_internal_model_gain,
-                       math.radians(cfg.xy_internal_model_phase_deg), min(pkp[:2]) * k0 * k0, rate)
-            if why:
-                raise InputError(f"rct: option xy_internal_model_rad_s = {cfg.xy_internal_model_rad_s!r} invalid: "
-                                 f"{why}")
+        why = cfg.internal_model_misfit(rate)
+        if why:
+            raise InputError(f"rct: option xy_internal_model_rad_s = {cfg.xy_internal_model_rad_s!r} invalid: {why}")
         self.position.set_internal_model(cfg.xy_internal_model_rad_s, cfg.xy_internal_model_gain,
                                          math.radians(cfg.xy_internal_model_phase_deg))
         self.position.set_thrust_estimator(cfg.thrust_estimator_rad_s)

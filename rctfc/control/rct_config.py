@@ -310,6 +310,18 @@ class RCTConfig:
         """Samples of transport delay the stability check covers at rate_hz (both delay options)."""
         return self.stability_delay_steps + round(self.stability_delay_s * rate_hz)
 
+    def internal_model_misfit(self, rate_hz: float) -> str | None:
+        """internal_model.fits for the x/y internal model (None when it is off or fits): its frequency at rate_hz, and
+        its DC gain against the x/y position-error gain the start flies (the soft start's scale with S3)."""
+        if self.xy_internal_model_rad_s <= 0.0:
+            return None
+        from rctfc.control.internal_model import fits
+
+        k0 = self.att_soft_start_scale if self.xy_soft_start and self.stages == "all" else 1.0
+        k_p = min(self.position_gains()[0][:2]) * k0 * k0
+        return fits(self.xy_internal_model_rad_s, self.xy_internal_model_gain,
+                    math.radians(self.xy_internal_model_phase_deg), k_p, rate_hz)
+
     def stability_model(self, channel: str, rate_hz: float) -> LoopModel:
         """The stability.LoopModel the checks fly a channel ('g_p[x]', 'g_tau[y] (gains x0.125: ...)', ...) in:
         form, hold, stability_gain_range, stability_delay, the RCT on or off, and the channel's Phi (xy_phi for

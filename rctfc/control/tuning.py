@@ -191,7 +191,8 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
         out["xy_law"] = "lqg"
     cascade = not r6 and cfg.xy_law != "lqg"
     r9 = cfg.disturbance_sine_rad_s > 0.0 and cfg.rct_enabled and cascade
-    if r9 and free("xy_internal_model_rad_s") and _model_fits(cfg, out, rate_hz):  # R9
+    s3 = cfg.xy_soft_start or free("xy_soft_start")
+    if r9 and free("xy_internal_model_rad_s") and _model_fits(cfg, out, s3, rate_hz):  # R9
         out["xy_internal_model_rad_s"] = cfg.disturbance_sine_rad_s
         if free("xy_soft_start"):
             out["xy_soft_start"] = True
@@ -205,18 +206,14 @@ def auto_changes(cfg: Any, rate_hz: float) -> dict[str, Any]:
     return out
 
 
-def _model_fits(cfg: Any, out: dict[str, Any], rate_hz: float) -> bool:
-    """(R9) The stated frequency fits internal_model.fits at the x/y gains R1-R7 leave, scaled by the soft start's
-    start-up scale (S3 runs with the model)."""
+def _model_fits(cfg: Any, out: dict[str, Any], s3: bool, rate_hz: float) -> bool:
+    """(R9) The model at the stated frequency passes the constructor's own check (RCTConfig.internal_model_misfit)
+    at the x/y gains R1-R7 leave, with S3 as it will fly."""
     from dataclasses import replace
 
-    from rctfc.control.internal_model import fits
-
-    c = replace(cfg, **{k: v for k, v in out.items() if k in ("pos_kd", "pos_kp")})
-    k0 = c.att_soft_start_scale if c.stages == "all" else 1.0
-    k_p = min(c.position_gains()[0][:2]) * k0 * k0
-    return fits(cfg.disturbance_sine_rad_s, c.xy_internal_model_gain, math.radians(c.xy_internal_model_phase_deg),
-                k_p, rate_hz) is None
+    c = replace(cfg, xy_internal_model_rad_s=cfg.disturbance_sine_rad_s, xy_soft_start=s3,
+                **{k: v for k, v in out.items() if k in ("pos_kd", "pos_kp")})
+    return c.internal_model_misfit(rate_hz) is None
 
 
 def _type2_stable(cfg: Any, out: dict[str, Any], rate_hz: float) -> bool:
